@@ -1,0 +1,13 @@
+# Dependencies of the header-only core. Kept in one list so the installed package
+# config (efioConfig.cmake.in) finds exactly the same ones.
+include(GNUInstallDirs)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+set(EFIO_OPENCV_COMPONENTS core imgproc imgcodecs video features2d)
+find_package(OpenCV 4 REQUIRED COMPONENTS ${EFIO_OPENCV_COMPONENTS})
+
+set(EFIO_CORE_DEPENDENCIES Eigen3::Eigen yaml-cpp)
+foreach(component IN LISTS EFIO_OPENCV_COMPONENTS)
+  list(APPEND EFIO_CORE_DEPENDENCIES opencv_${component})
+endforeach()

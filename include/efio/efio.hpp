@@ -1,0 +1,18 @@
+#pragma once
+// Umbrella header: the whole efio core.
+#include "efio/core/error.hpp"
+#include "efio/core/event.hpp"
+#include "efio/core/event_buffer.hpp"
+#include "efio/core/frame.hpp"
+#include "efio/core/imu_sample.hpp"
+#include "efio/core/se3.hpp"
+#include "efio/core/so3.hpp"
+#include "efio/core/time.hpp"
+
+#include "efio/camera/bearing_table.hpp"
+#include "efio/camera/camera.hpp"
+#include "efio/camera/rig.hpp"
+
+#include "efio/io/calibration.hpp"
+#include "efio/io/parse.hpp"
+#include "efio/io/trajectory.hpp"

@@ -1,0 +1,30 @@
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+
+# Catch2's main() compiled once for every test program.
+add_library(efio_catch_main OBJECT catch_main.cpp)
+target_link_libraries(efio_catch_main PUBLIC Catch2::Catch2)
+
+# Unit tests: one file per header area, one program, each test case its own ctest entry.
+add_executable(efio_unit_tests
+  core/test_lie.cpp
+  core/test_event_buffer.cpp
+  camera/test_camera.cpp
+  io/test_parse.cpp
+  io/test_calibration.cpp
+  io/test_trajectory.cpp
+  test_umbrella.cpp)
+target_link_libraries(efio_unit_tests PRIVATE efio::core efio_catch_main)
+target_compile_definitions(efio_unit_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+efio_target_warnings(efio_unit_tests)
+catch_discover_tests(efio_unit_tests PROPERTIES LABELS unit)
+
+# The installed package works for an outside project (tests/consumer).
+add_test(NAME consumer_project_builds_against_install
+  COMMAND ${CMAKE_COMMAND}
+    -DEFIO_BINARY_DIR=${PROJECT_BINARY_DIR}
+    -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-check
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check_install.cmake)
+set_tests_properties(consumer_project_builds_against_install PROPERTIES LABELS install)
