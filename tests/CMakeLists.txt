@@ -13,6 +13,9 @@ add_executable(efio_unit_tests
   io/test_parse.cpp
   io/test_calibration.cpp
   io/test_trajectory.cpp
+  imu/test_preintegration.cpp
+  imu/test_propagation.cpp
+  imu/test_static_init.cpp
   test_umbrella.cpp)
 target_link_libraries(efio_unit_tests PRIVATE efio::core efio_catch_main)
 target_compile_definitions(efio_unit_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -13,6 +13,11 @@
 #include "efio/camera/camera.hpp"
 #include "efio/camera/rig.hpp"
 
+#include "efio/imu/noise.hpp"
+#include "efio/imu/preintegration.hpp"
+#include "efio/imu/propagation.hpp"
+#include "efio/imu/static_init.hpp"
+
 #include "efio/io/calibration.hpp"
 #include "efio/io/parse.hpp"
 #include "efio/io/trajectory.hpp"
