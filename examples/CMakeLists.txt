@@ -1,3 +1,15 @@
 add_executable(efio_calib efio_calib.cpp)
 target_link_libraries(efio_calib PRIVATE efio::core)
 efio_target_warnings(efio_calib)
+
+# Dataset programs open ECD folders and, when built, ROS bags.
+add_library(efio_datasets INTERFACE)
+target_link_libraries(efio_datasets INTERFACE efio::ecd)
+if(TARGET efio::rosbag)
+  target_link_libraries(efio_datasets INTERFACE efio::rosbag)
+  target_compile_definitions(efio_datasets INTERFACE EFIO_HAVE_ROSBAG)
+endif()
+
+add_executable(efio_inspect efio_inspect.cpp)
+target_link_libraries(efio_inspect PRIVATE efio_datasets)
+efio_target_warnings(efio_inspect)

@@ -10,16 +10,14 @@
 
 #include "efio/core/error.hpp"
 #include "efio/core/se3.hpp"
+#include "efio/core/stamped_pose.hpp"
 #include "efio/core/time.hpp"
 #include "efio/io/parse.hpp"
 
 namespace efio::io {
 
-struct StampedPose {
-  Timestamp t = 0;
-  SE3 pose;  ///< T_W_X of whatever frame X the file describes
-};
-using Trajectory = std::vector<StampedPose>;
+using efio::StampedPose;
+using efio::Trajectory;
 
 inline void writeTrajectory(const std::string& path, const Trajectory& trajectory,
                             const std::string& header = "t px py pz qx qy qz qw") {

@@ -1,0 +1,65 @@
+#pragma once
+// Opens a recorded dataset as a Source, telling the format from the path: an ECD folder,
+// or a ROS bag (a file starting with "#ROSBAG V2.0", when efio was built with the rosbag
+// plugin).
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include "efio/core/error.hpp"
+#include "efio/core/source.hpp"
+#include "efio/plugins/ecd/ecd_source.hpp"
+#ifdef EFIO_HAVE_ROSBAG
+#include "efio/plugins/rosbag/rosbag_source.hpp"
+#endif
+
+namespace efio::examples {
+
+struct DatasetOptions {
+  int width = 0, height = 0;  ///< sensor size when the data does not say (0: automatic)
+  bool read_events = true;
+  bool read_frames = true;
+  bool tolerate_disorder = false;
+};
+
+inline std::string fileMagic(const std::filesystem::path& path, std::size_t n) {
+  std::ifstream in(path, std::ios::binary);
+  std::string magic(n, '\0');
+  in.read(magic.data(), static_cast<std::streamsize>(n));
+  magic.resize(static_cast<std::size_t>(in.gcount()));
+  return magic;
+}
+
+inline std::unique_ptr<Source> openDataset(const std::filesystem::path& path, const DatasetOptions& o = {}) {
+  namespace fs = std::filesystem;
+  if (!fs::exists(path)) throw FileError(path.string(), "no such file or directory");
+  if (fs::is_directory(path)) {
+    if (!ecd::EcdSource::looksLikeEcdFolder(path))
+      throw FileError(path.string(), "not a dataset: an ECD folder holds events.txt, imu.txt and images.txt");
+    ecd::EcdOptions e;
+    e.width = o.width;
+    e.height = o.height;
+    e.read_events = o.read_events;
+    e.read_frames = o.read_frames;
+    e.tolerate_disorder = o.tolerate_disorder;
+    return std::make_unique<ecd::EcdSource>(path, e);
+  }
+  if (fileMagic(path, 13) == "#ROSBAG V2.0\n") {
+#ifdef EFIO_HAVE_ROSBAG
+    rosbag::RosbagOptions r;
+    r.width = o.width;
+    r.height = o.height;
+    r.read_events = o.read_events;
+    r.read_frames = o.read_frames;
+    r.tolerate_disorder = o.tolerate_disorder;
+    return std::make_unique<rosbag::RosbagSource>(path, r);
+#else
+    throw ConfigError(path.string() + ": a ROS bag, but efio was built without the rosbag plugin "
+                      "(install librosbag-storage-dev and reconfigure)");
+#endif
+  }
+  throw FileError(path.string(), "unknown dataset format (expected an ECD folder or a ROS bag)");
+}
+
+}  // namespace efio::examples

@@ -1,0 +1,133 @@
+// efio_inspect PATH: what a dataset holds. Per stream: the count, first and last
+// timestamps, mean rate, and the gaps longer than 10x the median period.
+// Exit status 0; on bad input one line naming the file and line (or topic and message)
+// and exit status 1.
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+#include <queue>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "common/open_dataset.hpp"
+#include "efio/io/parse.hpp"
+
+namespace {
+
+using efio::Timestamp;
+
+// Streaming statistics of one stream's timestamps in bounded memory: the median period
+// (between distinct timestamps) from a uniform reservoir sample of periods, and the
+// longest periods (a bounded heap).
+class StreamStats {
+ public:
+  static constexpr std::size_t kReservoir = 200'000, kLongest = 1000;
+
+  void add(Timestamp t) {
+    if (count_++ == 0) {
+      first_ = last_ = t;
+      return;
+    }
+    const efio::Duration d = t - last_;
+    last_ = t;
+    if (d == 0) return;  // events share timestamps: periods are between distinct times
+    ++periods_;
+    if (reservoir_.size() < kReservoir) {
+      reservoir_.push_back(d);
+    } else if (const auto j = std::uniform_int_distribution<std::size_t>(0, periods_ - 1)(rng_); j < kReservoir) {
+      reservoir_[j] = d;
+    }
+    if (longest_.size() < kLongest) {
+      longest_.push({d, t - d});
+    } else if (d > longest_.top().first) {
+      longest_.pop();
+      longest_.push({d, t - d});
+    }
+  }
+
+  void print(const char* name) const {
+    if (count_ == 0) {
+      std::printf("%-13s %12s\n", name, "absent");
+      return;
+    }
+    const double span = efio::nsToSeconds(last_ - first_);
+    std::printf("%-13s %12zu %16s %16s %12.1f", name, count_, efio::io::formatSeconds(first_).c_str(),
+                efio::io::formatSeconds(last_).c_str(), span > 0 ? static_cast<double>(count_ - 1) / span : 0.0);
+    if (reservoir_.empty()) {
+      std::printf("\n");
+      return;
+    }
+    std::vector<efio::Duration> r = reservoir_;
+    std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
+    const efio::Duration median = r[r.size() / 2];
+    auto heap = longest_;
+    std::vector<std::pair<efio::Duration, Timestamp>> gaps;
+    while (!heap.empty()) {
+      if (heap.top().first > 10 * median) gaps.push_back(heap.top());
+      heap.pop();
+    }
+    std::sort(gaps.rbegin(), gaps.rend());
+    std::printf("   median period %.9f s, %s%zu gap(s) > 10x\n", efio::nsToSeconds(median),
+                gaps.size() == kLongest ? ">=" : "", gaps.size());
+    for (std::size_t i = 0; i < std::min<std::size_t>(gaps.size(), 5); ++i)
+      std::printf("%-13s   gap of %.6f s after t = %s\n", "", efio::nsToSeconds(gaps[i].first),
+                  efio::io::formatSeconds(gaps[i].second).c_str());
+  }
+
+ private:
+  std::size_t count_ = 0, periods_ = 0;
+  Timestamp first_ = 0, last_ = 0;
+  std::vector<efio::Duration> reservoir_;
+  std::priority_queue<std::pair<efio::Duration, Timestamp>, std::vector<std::pair<efio::Duration, Timestamp>>,
+                      std::greater<>>
+      longest_;
+  std::mt19937_64 rng_{1};
+};
+
+int usage(int code) {
+  std::puts("usage: efio_inspect PATH [--width W --height H]\n"
+            "  PATH: an Event Camera Dataset folder or a ROS bag");
+  return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string path;
+  efio::examples::DatasetOptions options;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "-h" || a == "--help") return usage(0);
+    if ((a == "--width" || a == "--height") && i + 1 < argc) {
+      (a == "--width" ? options.width : options.height) = std::atoi(argv[++i]);
+    } else if (path.empty() && a.rfind("--", 0) != 0) {
+      path = a;
+    } else {
+      std::cerr << "efio_inspect: unknown argument '" << a << "'\n";
+      return usage(2);
+    }
+  }
+  if (path.empty()) return usage(2);
+  try {
+    auto source = efio::examples::openDataset(path, options);
+    const auto& info = source->info();
+    StreamStats events, imu, frames, gt;
+    while (auto batch = source->next()) {
+      for (const auto& e : batch->events) events.add(e.t);
+      for (const auto& s : batch->imu) imu.add(s.t);
+      for (const auto& f : batch->frames) frames.add(f.t);
+      for (const auto& g : batch->ground_truth) gt.add(g.t);
+    }
+    std::printf("%s: sensor %dx%d\n", info.name.c_str(), info.width, info.height);
+    std::printf("%-13s %12s %16s %16s %12s\n", "stream", "count", "first [s]", "last [s]", "rate [Hz]");
+    events.print("events");
+    imu.print("imu");
+    frames.print("frames");
+    gt.print("ground truth");
+  } catch (const efio::Error& e) {
+    std::cerr << "efio_inspect: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
