@@ -13,6 +13,7 @@ add_executable(efio_unit_tests
   io/test_parse.cpp
   io/test_calibration.cpp
   io/test_trajectory.cpp
+  core/test_synchronizer.cpp
   imu/test_preintegration.cpp
   imu/test_propagation.cpp
   imu/test_static_init.cpp
@@ -21,6 +22,13 @@ target_link_libraries(efio_unit_tests PRIVATE efio::core efio_catch_main)
 target_compile_definitions(efio_unit_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 efio_target_warnings(efio_unit_tests)
 catch_discover_tests(efio_unit_tests PROPERTIES LABELS unit)
+
+# Plugin tests: each plugin against fixtures the tests write themselves.
+add_executable(efio_plugin_tests plugins/test_ecd.cpp)
+target_link_libraries(efio_plugin_tests PRIVATE efio::ecd efio_catch_main)
+target_compile_definitions(efio_plugin_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+efio_target_warnings(efio_plugin_tests)
+catch_discover_tests(efio_plugin_tests PROPERTIES LABELS unit)
 
 # The installed package works for an outside project (tests/consumer).
 add_test(NAME consumer_project_builds_against_install

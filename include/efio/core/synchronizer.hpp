@@ -234,23 +234,26 @@ class Synchronizer {
   }
 
   void takeImu(Timestamp t, Bundle& b) {
-    if (boundary_) b.imu.push_back(*boundary_);
-    std::optional<ImuSample> before = boundary_;
+    ImuSample before{};  // the last sample before t (or the previous boundary)
+    bool has_before = boundary_.has_value();
+    if (has_before) {
+      before = *boundary_;
+      b.imu.push_back(before);
+    }
     while (!imu_.empty() && imu_.front().t < t) {
+      if (!has_before || imu_.front().t > before.t) b.imu.push_back(imu_.front());
       before = imu_.front();
-      if (!boundary_ || imu_.front().t > boundary_->t) b.imu.push_back(imu_.front());
+      has_before = true;
       imu_.pop_front();
     }
-    if (!imu_.empty() && before) {
-      boundary_ = interpolate(*before, imu_.front(), t);  // imu_.front().t >= t
+    if (!imu_.empty() && (has_before || imu_.front().t == t)) {
+      // imu_.front().t >= t: the boundary sample at exactly t (it stays for the next bundle)
+      boundary_ = has_before ? interpolate(before, imu_.front(), t) : imu_.front();
       b.imu.push_back(*boundary_);
-    } else if (!imu_.empty() && imu_.front().t == t) {
-      boundary_ = imu_.front();
-      b.imu.push_back(*boundary_);
-    } else {
-      b.imu_gap = source_.info().has_imu;
-      if (before) boundary_ = before;
+      return;
     }
+    b.imu_gap = source_.info().has_imu;
+    if (has_before) boundary_ = before;
   }
 
   // ---- helpers -----------------------------------------------------------------------

@@ -117,7 +117,8 @@ struct EcdSource::Streams {
 
   Frame loadFrame(int width, int height) {
     const fs::path image = folder / frames->image_path;
-    cv::Mat m = cv::imread(image.string(), cv::IMREAD_UNCHANGED);
+    cv::Mat m;
+    if (fs::is_regular_file(image)) m = cv::imread(image.string(), cv::IMREAD_UNCHANGED);
     if (m.empty()) frames->fail("cannot read image '" + frames->image_path + "'");
     if (m.channels() == 3) cv::cvtColor(m, m, cv::COLOR_BGR2GRAY);
     if (m.channels() == 4) cv::cvtColor(m, m, cv::COLOR_BGRA2GRAY);
@@ -162,7 +163,9 @@ EcdSource::EcdSource(const fs::path& folder, EcdOptions options)
     if (s.frames->peek()) {
       info_.has_frames = true;
       if (width == 0 || height == 0) {  // the sensor size from the first image
-        const cv::Mat first = cv::imread((folder / s.frames->image_path).string(), cv::IMREAD_GRAYSCALE);
+        const fs::path image = folder / s.frames->image_path;
+        cv::Mat first;
+        if (fs::is_regular_file(image)) first = cv::imread(image.string(), cv::IMREAD_GRAYSCALE);
         if (first.empty()) s.frames->fail("cannot read image '" + s.frames->image_path + "'");
         width = first.cols;
         height = first.rows;

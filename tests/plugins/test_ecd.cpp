@@ -1,0 +1,178 @@
+#include <catch2/catch.hpp>
+
+#include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "efio/plugins/ecd/ecd_source.hpp"
+#include "efio/plugins/ecd/ecd_writer.hpp"
+#include "efio/plugins/ecd/line_parsers.hpp"
+#include "../test_helpers.hpp"
+
+using efio::Batch;
+using efio::ecd::EcdSource;
+namespace fs = std::filesystem;
+
+namespace {
+
+Batch smallSequence() {
+  Batch b;
+  for (int i = 0; i < 5000; ++i)
+    b.events.push_back({1'000'000'000 + i * 20'001LL, static_cast<std::uint16_t>((i * 7) % 240),
+                        static_cast<std::uint16_t>((i * 13) % 180), i % 3 == 0});
+  for (int i = 0; i <= 100; ++i)
+    b.imu.push_back({1'000'000'000 + i * 1'000'000LL, Eigen::Vector3d(0.1 * i, -9.81, 1.0 / 3.0),
+                     Eigen::Vector3d(1e-3 * i, 0.25, -0.125)});
+  for (int i = 0; i < 3; ++i) {
+    efio::Frame f;
+    f.t = 1'010'000'000 + i * 41'666'667LL;
+    f.image = cv::Mat(180, 240, CV_8UC1);
+    cv::randu(f.image, 0, 255);
+    b.frames.push_back(f);
+  }
+  for (int i = 0; i < 20; ++i)
+    b.ground_truth.push_back({1'000'000'000 + i * 5'000'000LL,
+                              efio::SE3(efio::SO3::exp(Eigen::Vector3d(0.01 * i, 0.2, -0.1)), Eigen::Vector3d(i, 2, 3))});
+  return b;
+}
+
+Batch readAll(EcdSource& source) {
+  Batch all;
+  while (auto b = source.next()) {
+    all.events.insert(all.events.end(), b->events.begin(), b->events.end());
+    all.imu.insert(all.imu.end(), b->imu.begin(), b->imu.end());
+    all.frames.insert(all.frames.end(), b->frames.begin(), b->frames.end());
+    all.ground_truth.insert(all.ground_truth.end(), b->ground_truth.begin(), b->ground_truth.end());
+  }
+  return all;
+}
+
+fs::path writeSequence(const std::string& name, const Batch& b) {
+  const auto dir = efio::test::scratchDir(name);
+  efio::ecd::EcdWriter writer(dir);
+  writer.write(b);
+  writer.close();
+  return dir;
+}
+
+void writeText(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
+
+}  // namespace
+
+TEST_CASE("an ECD folder written by efio reads back identically", "[ecd]") {
+  const Batch original = smallSequence();
+  const auto dir = writeSequence("ecd-roundtrip", original);
+  EcdSource source(dir);
+  CHECK(source.info().width == 240);
+  CHECK(source.info().has_ground_truth);
+  const Batch back = readAll(source);
+  CHECK(back.events == original.events);
+  CHECK(back.imu == original.imu);  // shortest round-trip formatting: exact doubles
+  REQUIRE(back.frames.size() == original.frames.size());
+  for (std::size_t i = 0; i < back.frames.size(); ++i) {
+    CHECK(back.frames[i].t == original.frames[i].t);
+    CHECK(cv::norm(back.frames[i].image, original.frames[i].image, cv::NORM_INF) == 0.0);
+  }
+  REQUIRE(back.ground_truth.size() == original.ground_truth.size());
+  for (std::size_t i = 0; i < back.ground_truth.size(); ++i) {
+    CHECK(back.ground_truth[i].t == original.ground_truth[i].t);
+    CHECK((back.ground_truth[i].pose.matrix() - original.ground_truth[i].pose.matrix()).cwiseAbs().maxCoeff() < 1e-15);
+  }
+}
+
+TEST_CASE("the real ECD excerpt with 17-digit timestamps reads completely", "[ecd][real-data]") {
+  const fs::path dir = efio::test::sourcePath("../shared/reference/real-data/ecd-rotation-excerpts/boxes_rotation");
+  if (!fs::exists(dir)) {
+    WARN("real-data excerpts not found beside the checkout; skipped");
+    return;
+  }
+  EcdSource source(dir);
+  const Batch all = readAll(source);
+  REQUIRE(all.events.size() == 30000);
+  CHECK(all.events.front().t == 13'582'595'999);
+  CHECK(all.events.back().t == 13'595'874'999);  // printed as 13.595874999000001
+  CHECK_FALSE(source.info().has_imu);
+}
+
+TEST_CASE("event line parser: every kind of malformed line", "[ecd]") {
+  using efio::ecd::LineError;
+  efio::Event e;
+  auto parse = [&](const char* line) { return efio::ecd::parseEventLine(line, 240, 180, e); };
+  CHECK(parse("0.5 10 20 1") == LineError::None);
+  CHECK(e.t == 500'000'000);
+  CHECK(e.x == 10);
+  CHECK(e.y == 20);
+  CHECK(e.polarity);
+  CHECK(parse("  ") == LineError::Blank);
+  CHECK(parse("0.5 10 20") == LineError::Columns);
+  CHECK(parse("0.5 10 20 1 4") == LineError::Columns);
+  CHECK(parse("0.5 ten 20 1") == LineError::NotANumber);
+  CHECK(parse("0.5 10.5 20 1") == LineError::NotANumber);
+  CHECK(parse("x 10 20 1") == LineError::NotANumber);
+  CHECK(parse("0.5 240 20 1") == LineError::OutOfSensor);
+  CHECK(parse("0.5 10 180 1") == LineError::OutOfSensor);
+  CHECK(parse("0.5 -1 20 1") == LineError::OutOfSensor);
+  CHECK(parse("0.5 10 20 2") == LineError::BadPolarity);
+  CHECK(parse("0.5 10 20 -1") == LineError::BadPolarity);
+}
+
+TEST_CASE("bad ECD input gives a clear error naming file and line", "[ecd]") {
+  const Batch original = smallSequence();
+  auto expectError = [](const fs::path& dir, const std::string& message) {
+    CHECK_THROWS_WITH(readAll(*std::make_unique<EcdSource>(dir)), message);
+  };
+  SECTION("not a folder") {
+    CHECK_THROWS_WITH(EcdSource("/nonexistent/efio"), "/nonexistent/efio: not a directory (expected an ECD sequence folder)");
+  }
+  SECTION("missing events.txt") {
+    const auto dir = writeSequence("ecd-missing", original);
+    fs::remove(dir / "events.txt");
+    fs::remove(dir / "images.txt");
+    CHECK_THROWS_WITH(EcdSource(dir), (dir / "events.txt").string() + ": missing (an ECD folder needs events.txt)");
+  }
+  SECTION("empty events.txt") {
+    const auto dir = writeSequence("ecd-empty", original);
+    writeText(dir / "events.txt", "");
+    CHECK_THROWS_WITH(EcdSource(dir), (dir / "events.txt").string() + ": no events (the file is empty)");
+  }
+  SECTION("malformed event lines") {
+    const auto dir = writeSequence("ecd-malformed", original);
+    const std::string ev = (dir / "events.txt").string();
+    writeText(ev, "1.0 1 2 1\n1.1 1 2\n");
+    expectError(dir, ev + ":2: expected 't x y p'");
+    writeText(ev, "1.0 1 2 1\n1.1 a 2 0\n");
+    expectError(dir, ev + ":2: not a number where 't x y p' expects one");
+    writeText(ev, "1.0 1 2 1\n\n1.1 240 2 0\n");
+    expectError(dir, ev + ":3: event outside the 240x180 sensor: '1.1 240 2 0'");
+    writeText(ev, "1.0 1 2 1\n1.1 3 2 7\n");
+    expectError(dir, ev + ":2: polarity must be 0 or 1");
+    writeText(ev, "1.0 1 2 1\n0.9 3 2 1\n");
+    expectError(dir, ev + ":2: timestamp 0.900000000 s goes backwards from the previous line's 1.000000000 s");
+  }
+  SECTION("NaN in IMU") {
+    const auto dir = writeSequence("ecd-imu-nan", original);
+    const std::string imu = (dir / "imu.txt").string();
+    writeText(imu, "1.0 0 0 9.81 0 0 0\n1.001 0 nan 9.81 0 0 0\n");
+    expectError(dir, imu + ":2: NaN or infinite value");
+    writeText(imu, "1.0 0 0 9.81 0 0\n");
+    CHECK_THROWS_WITH(EcdSource(dir), imu + ":1: expected 't ax ay az gx gy gz'");
+  }
+  SECTION("an images.txt line whose PNG is missing or of the wrong size") {
+    const auto dir = writeSequence("ecd-images", original);
+    const std::string images = (dir / "images.txt").string();
+    fs::remove(dir / "images" / "frame_00000001.png");
+    expectError(dir, images + ":2: cannot read image 'images/frame_00000001.png'");
+    cv::imwrite((dir / "images" / "frame_00000001.png").string(), cv::Mat(260, 346, CV_8UC1, cv::Scalar(0)));
+    expectError(dir, images + ":2: image 'images/frame_00000001.png' is 346x260, expected 240x180");
+  }
+  SECTION("tolerant mode drops and counts lines that go backwards") {
+    const auto dir = writeSequence("ecd-tolerant", original);
+    writeText(dir / "events.txt", "1.0 1 2 1\n0.9 3 2 1\n1.0 4 2 1\n1.2 5 5 0\n");
+    efio::ecd::EcdOptions o;
+    o.tolerate_disorder = true;
+    EcdSource source(dir, o);
+    const Batch all = readAll(source);
+    CHECK(all.events.size() == 3);
+    CHECK(source.dropped().events == 1);
+  }
+}
