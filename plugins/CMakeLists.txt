@@ -15,3 +15,4 @@ function(efio_add_plugin name)
 endfunction()
 
 add_subdirectory(ecd)
+add_subdirectory(rosbag)

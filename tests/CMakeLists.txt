@@ -29,6 +29,17 @@ target_link_libraries(efio_plugin_tests PRIVATE efio::ecd efio_catch_main)
 target_compile_definitions(efio_plugin_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 efio_target_warnings(efio_plugin_tests)
 catch_discover_tests(efio_plugin_tests PROPERTIES LABELS unit)
+if(TARGET efio::rosbag)
+  target_sources(efio_plugin_tests PRIVATE plugins/test_rosbag.cpp)
+  target_link_libraries(efio_plugin_tests PRIVATE efio::rosbag)
+endif()
+
+# The command-line programs, run as a user runs them.
+if(TARGET efio_inspect)
+  target_sources(efio_plugin_tests PRIVATE plugins/test_inspect.cpp)
+  target_compile_definitions(efio_plugin_tests PRIVATE EFIO_INSPECT_BIN="$<TARGET_FILE:efio_inspect>")
+  add_dependencies(efio_plugin_tests efio_inspect)
+endif()
 
 # The installed package works for an outside project (tests/consumer).
 add_test(NAME consumer_project_builds_against_install

@@ -47,13 +47,13 @@ inline std::unique_ptr<Source> openDataset(const std::filesystem::path& path, co
   }
   if (fileMagic(path, 13) == "#ROSBAG V2.0\n") {
 #ifdef EFIO_HAVE_ROSBAG
-    rosbag::RosbagOptions r;
+    bag::RosbagOptions r;
     r.width = o.width;
     r.height = o.height;
     r.read_events = o.read_events;
     r.read_frames = o.read_frames;
     r.tolerate_disorder = o.tolerate_disorder;
-    return std::make_unique<rosbag::RosbagSource>(path, r);
+    return std::make_unique<bag::RosbagSource>(path, r);
 #else
     throw ConfigError(path.string() + ": a ROS bag, but efio was built without the rosbag plugin "
                       "(install librosbag-storage-dev and reconfigure)");

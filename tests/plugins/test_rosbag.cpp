@@ -1,0 +1,223 @@
+#include <catch2/catch.hpp>
+
+#include <fstream>
+
+#include <opencv2/core.hpp>
+
+#include "efio/plugins/ecd/ecd_source.hpp"
+#include "efio/plugins/ecd/ecd_writer.hpp"
+#include "efio/plugins/rosbag/rosbag_source.hpp"
+#include "efio/plugins/rosbag/rosbag_writer.hpp"
+#include "../test_helpers.hpp"
+
+using efio::Batch;
+using efio::bag::RosbagSource;
+using efio::bag::RosbagWriter;
+namespace fs = std::filesystem;
+
+namespace {
+
+Batch smallSequence() {
+  Batch b;
+  for (int i = 0; i < 4000; ++i)
+    b.events.push_back({1'000'000'000 + i * 25'013LL, static_cast<std::uint16_t>((i * 7) % 240),
+                        static_cast<std::uint16_t>((i * 13) % 180), i % 3 == 0});
+  for (int i = 0; i <= 100; ++i)
+    b.imu.push_back({1'000'000'000 + i * 1'000'000LL, Eigen::Vector3d(0.1 * i, -9.81, 1.0 / 3.0),
+                     Eigen::Vector3d(1e-3 * i, 0.25, -0.125)});
+  for (int i = 0; i < 3; ++i) {
+    efio::Frame f;
+    f.t = 1'010'000'000 + i * 41'666'667LL;
+    f.image = cv::Mat(180, 240, CV_8UC1);
+    cv::randu(f.image, 0, 255);
+    b.frames.push_back(f);
+  }
+  for (int i = 0; i < 20; ++i)
+    b.ground_truth.push_back({1'000'000'000 + i * 5'000'000LL,
+                              efio::SE3(efio::SO3::exp(Eigen::Vector3d(0.01 * i, 0.2, -0.1)), Eigen::Vector3d(i, 2, 3))});
+  return b;
+}
+
+// Writes the sequence in slices of 20 ms, as a recorder would.
+template <class Writer>
+void writeSliced(Writer& w, const Batch& all) {
+  for (efio::Timestamp t0 = 1'000'000'000; t0 < 1'200'000'000; t0 += 20'000'000) {
+    Batch b;
+    auto in = [&](efio::Timestamp t) { return t >= t0 && t < t0 + 20'000'000; };
+    for (const auto& e : all.events) if (in(e.t)) b.events.push_back(e);
+    for (const auto& s : all.imu) if (in(s.t)) b.imu.push_back(s);
+    for (const auto& f : all.frames) if (in(f.t)) b.frames.push_back(f);
+    for (const auto& g : all.ground_truth) if (in(g.t)) b.ground_truth.push_back(g);
+    w.write(b);
+  }
+}
+
+Batch readAll(efio::Source& source) {
+  Batch all;
+  while (auto b = source.next()) {
+    all.events.insert(all.events.end(), b->events.begin(), b->events.end());
+    all.imu.insert(all.imu.end(), b->imu.begin(), b->imu.end());
+    all.frames.insert(all.frames.end(), b->frames.begin(), b->frames.end());
+    all.ground_truth.insert(all.ground_truth.end(), b->ground_truth.begin(), b->ground_truth.end());
+  }
+  return all;
+}
+
+void checkSame(const Batch& a, const Batch& b) {
+  CHECK(a.events == b.events);
+  CHECK(a.imu == b.imu);
+  REQUIRE(a.frames.size() == b.frames.size());
+  for (std::size_t i = 0; i < a.frames.size(); ++i) {
+    CHECK(a.frames[i].t == b.frames[i].t);
+    CHECK(cv::norm(a.frames[i].image, b.frames[i].image, cv::NORM_INF) == 0.0);
+  }
+  REQUIRE(a.ground_truth.size() == b.ground_truth.size());
+  for (std::size_t i = 0; i < a.ground_truth.size(); ++i) {
+    CHECK(a.ground_truth[i].t == b.ground_truth[i].t);
+    CHECK((a.ground_truth[i].pose.matrix() - b.ground_truth[i].pose.matrix()).cwiseAbs().maxCoeff() < 1e-15);
+  }
+}
+
+std::string writeBag(const fs::path& dir, const Batch& all) {
+  const auto path = (dir / "seq.bag").string();
+  RosbagWriter writer(path, 240, 180);
+  writeSliced(writer, all);
+  writer.close();
+  return path;
+}
+
+}  // namespace
+
+TEST_CASE("the same sequence as ECD text and as a bag reads back identically through both plugins", "[rosbag]") {
+  const Batch original = smallSequence();
+  const auto dir = efio::test::scratchDir("rosbag-roundtrip");
+  {
+    efio::ecd::EcdWriter ecd(dir / "ecd");
+    writeSliced(ecd, original);
+  }
+  const auto bag_path = writeBag(dir, original);
+  efio::ecd::EcdSource ecd(dir / "ecd");
+  RosbagSource bag(bag_path);
+  CHECK(bag.info().width == 240);
+  CHECK(bag.info().height == 180);
+  CHECK(bag.info().has_events);
+  CHECK(bag.info().has_imu);
+  CHECK(bag.info().has_frames);
+  CHECK(bag.info().has_ground_truth);
+  const Batch from_ecd = readAll(ecd), from_bag = readAll(bag);
+  checkSame(from_ecd, original);
+  checkSame(from_bag, original);
+}
+
+TEST_CASE("colour images in a bag become grey (the DAVIS346 colour case)", "[rosbag]") {
+  const auto dir = efio::test::scratchDir("rosbag-colour");
+  const auto path = (dir / "colour.bag").string();
+  {
+    RosbagWriter w(path, 4, 2);
+    Batch events;
+    events.events.push_back({1'000'000'000, 1, 1, true});
+    w.write(events);
+    for (const std::string encoding : {"rgb8", "bgr8"}) {
+      efio::bag::ImageMsg m;
+      m.header.stamp = encoding == "rgb8" ? 1'001'000'000 : 1'002'000'000;
+      m.width = 4;
+      m.height = 2;
+      m.encoding = encoding;
+      m.step = 12;
+      m.data.assign(24, 0);
+      m.data[0] = 255;  // the first pixel: pure red (rgb8) or pure blue (bgr8)
+      w.writeMessage("/dvs/image_raw", efio::bag::kImageType, m.header.stamp, efio::bag::encode(m));
+    }
+  }
+  RosbagSource source(path);
+  const Batch all = readAll(source);
+  REQUIRE(all.frames.size() == 2);
+  CHECK(all.frames[0].image.type() == CV_8UC1);
+  CHECK(all.frames[0].image.at<std::uint8_t>(0, 0) == 76);  // 0.299 * 255 (red)
+  CHECK(all.frames[1].image.at<std::uint8_t>(0, 0) == 29);  // 0.114 * 255 (blue)
+  CHECK(all.frames[0].image.at<std::uint8_t>(1, 3) == 0);
+}
+
+TEST_CASE("bad bags give a clear error naming the bag and topic", "[rosbag]") {
+  const auto dir = efio::test::scratchDir("rosbag-bad");
+  SECTION("a bag without the events topic (a real Prophesee-driver bag)") {
+    const fs::path real = efio::test::sourcePath("../shared/reference/real-data/rosbag-event-packet/test_events_1.bag");
+    if (!fs::exists(real)) {
+      WARN("real-data bag not found beside the checkout; skipped");
+      return;
+    }
+    CHECK_THROWS_WITH(RosbagSource(real), real.string() + ": no topic '/dvs/events' with events; topics in the bag: "
+                                                          "/event_camera/events (event_camera_msgs/EventPacket)");
+  }
+  SECTION("a truncated bag") {
+    const auto full = writeBag(dir, smallSequence());
+    std::ifstream in(full, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto cut = (dir / "cut.bag").string();
+    std::ofstream(cut, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
+    CHECK_THROWS_WITH(readAll(*std::make_unique<RosbagSource>(cut)),
+                      Catch::StartsWith(cut + ": cannot read ROS bag (truncated or corrupt?): "));
+  }
+  SECTION("a topic of the wrong type") {
+    const auto path = (dir / "wrong.bag").string();
+    {
+      RosbagWriter w(path, 240, 180);
+      efio::bag::ImuMsg m;
+      m.header.stamp = 1'000'000'000;
+      w.writeMessage("/dvs/events", efio::bag::kImuType, m.header.stamp, efio::bag::encode(m));
+    }
+    CHECK_THROWS_WITH(RosbagSource(path), path + ": topic '/dvs/events' has type sensor_msgs/Imu, expected dvs_msgs/EventArray");
+  }
+  SECTION("a truncated message, an event outside the sensor, time going backwards") {
+    const auto path = (dir / "messages.bag").string();
+    {
+      RosbagWriter w(path, 240, 180);
+      Batch b;
+      b.events = {{1'000'000'000, 1, 1, true}};
+      w.write(b);
+      b.events = {{1'100'000'000, 250, 1, true}};  // x outside 240
+      w.write(b);
+      efio::bag::ImuMsg imu;
+      imu.header.stamp = 1'050'000'000;
+      auto bytes = efio::bag::encode(imu);
+      bytes.resize(bytes.size() - 10);
+      w.writeMessage("/dvs/imu", efio::bag::kImuType, imu.header.stamp, bytes);
+    }
+    RosbagSource source(path);
+    CHECK_THROWS_WITH(readAll(source), path + ": topic '/dvs/imu' message 0: message truncated");
+  }
+  SECTION("an event outside the sensor") {
+    const auto path = (dir / "outside.bag").string();
+    {
+      RosbagWriter w(path, 240, 180);
+      Batch b;
+      b.events = {{1'000'000'000, 1, 1, true}, {1'000'000'100, 250, 1, true}};
+      w.write(b);
+    }
+    RosbagSource source(path);
+    CHECK_THROWS_WITH(readAll(source), path + ": topic '/dvs/events' message 0: event (250, 1) outside the 240x180 sensor");
+  }
+  SECTION("IMU time going backwards, then tolerated") {
+    const auto path = (dir / "backwards.bag").string();
+    {
+      RosbagWriter w(path, 240, 180);
+      Batch b;
+      b.events = {{1'000'000'000, 1, 1, true}};
+      b.imu = {{1'000'000'000, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}};
+      w.write(b);
+      efio::bag::ImuMsg imu;
+      imu.header.stamp = 999'000'000;  // stamped earlier, recorded later
+      w.writeMessage("/dvs/imu", efio::bag::kImuType, 1'010'000'000, efio::bag::encode(imu));
+    }
+    {
+      RosbagSource source(path);
+      CHECK_THROWS_WITH(readAll(source), path + ": topic '/dvs/imu' message 1: timestamp 0.999000000 s is before the "
+                                                "previous one at 1.000000000 s");
+    }
+    efio::bag::RosbagOptions o;
+    o.tolerate_disorder = true;
+    RosbagSource source(path, o);
+    CHECK(readAll(source).imu.size() == 1);
+    CHECK(source.dropped().imu == 1);
+  }
+}
