@@ -1,1 +1,11 @@
 find_package(benchmark REQUIRED)
+
+# Each harness is a plain Google Benchmark program: run it from the build tree, e.g.
+#   build/release/bench/efio_bench_ecd_parser --benchmark_format=json
+function(efio_add_benchmark name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE benchmark::benchmark ${ARGN})
+  efio_target_warnings(${name})
+endfunction()
+
+efio_add_benchmark(efio_bench_ecd_parser ecd_event_parser.cpp efio::ecd)
