@@ -13,3 +13,7 @@ endif()
 add_executable(efio_inspect efio_inspect.cpp)
 target_link_libraries(efio_inspect PRIVATE efio_datasets)
 efio_target_warnings(efio_inspect)
+
+add_executable(efio_sim efio_sim.cpp)
+target_link_libraries(efio_sim PRIVATE efio::sim efio::ecd)
+efio_target_warnings(efio_sim)

@@ -1,0 +1,120 @@
+// efio_sim: writes a simulated sequence as an Event Camera Dataset folder (events.txt,
+// imu.txt, images.txt + PNGs, groundtruth.txt as T_W_C, calib.txt) plus the true
+// calibration as Kalibr camchain-imucam.yaml and imu.yaml.
+//   efio_sim --scene boxes --motion 6dof --duration 15 --seed 3 --out DIR
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <string>
+
+#include "common/progress.hpp"
+#include "efio/io/calibration.hpp"
+#include "efio/plugins/ecd/ecd_writer.hpp"
+#include "efio/plugins/sim/simulator.hpp"
+
+namespace {
+
+const char* kUsage = R"(usage: efio_sim --out DIR [options]
+  --scene NAME|FILE        poster (default), boxes, shapes, or a scene YAML file
+  --motion KIND            6dof (default), translation, hover
+  --duration S             seconds (default 15)
+  --static S               still time at the start (default 1.5)
+  --seed N                 random seed (default 1): trajectory phases, noise, thresholds
+  --speed F                scales the motion frequencies (default 1)
+  --hdr                    light part of the scene 100x brighter
+  --lights-off T D         illumination x1/50 from T for D seconds
+  --no-frames              events and IMU only
+  --no-imu-noise           exact IMU samples (biases still applied)
+  --time-offset S          camera-IMU time offset (IMU stamped t_cam + S)
+  --contrast C             mean contrast threshold (default 0.25)
+)";
+
+double number(const char* flag, const char* value) {
+  char* end = nullptr;
+  const double v = std::strtod(value, &end);
+  if (end == value || *end != '\0') throw efio::ConfigError(std::string("efio_sim: ") + flag + " expects a number, got '" + value + "'");
+  return v;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  efio::sim::SimParams p;
+  std::string out;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      auto value = [&]() -> const char* {
+        if (i + 1 >= argc) throw efio::ConfigError("efio_sim: " + a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "-h" || a == "--help") {
+        std::fputs(kUsage, stdout);
+        return 0;
+      } else if (a == "--out") {
+        out = value();
+      } else if (a == "--scene") {
+        p.scene = value();
+      } else if (a == "--motion") {
+        p.trajectory.kind = efio::sim::motionFromString(value());
+      } else if (a == "--duration") {
+        p.trajectory.duration = number("--duration", value());
+      } else if (a == "--static") {
+        p.trajectory.static_duration = number("--static", value());
+      } else if (a == "--seed") {
+        p.seed = static_cast<unsigned>(number("--seed", value()));
+      } else if (a == "--speed") {
+        p.trajectory.frequency_scale = number("--speed", value());
+      } else if (a == "--hdr") {
+        p.illumination.hdr = true;
+      } else if (a == "--lights-off") {
+        p.illumination.lights_off_start = number("--lights-off", value());
+        p.illumination.lights_off_duration = number("--lights-off", value());
+      } else if (a == "--no-frames") {
+        p.frames.enabled = false;
+      } else if (a == "--no-imu-noise") {
+        p.imu.noise = false;
+      } else if (a == "--time-offset") {
+        p.imu.time_offset_cam_imu = efio::secondsToNs(number("--time-offset", value()));
+      } else if (a == "--contrast") {
+        p.events.contrast = number("--contrast", value());
+      } else {
+        throw efio::ConfigError("efio_sim: unknown option '" + a + "' (see --help)");
+      }
+    }
+    if (out.empty()) throw efio::ConfigError("efio_sim: --out DIR is required (see --help)");
+    p.rig.time_offset_cam_imu = p.imu.time_offset_cam_imu;
+
+    const auto start = std::chrono::steady_clock::now();
+    efio::sim::SimSource sim(p);
+    efio::ecd::EcdWriter writer(out);
+    efio::examples::Progress progress("efio_sim", efio::nsToSeconds(sim.duration()));
+    std::size_t events = 0, frames = 0, imu = 0;
+    efio::Timestamp t = 0;
+    while (auto batch = sim.next()) {
+      events += batch->events.size();
+      frames += batch->frames.size();
+      imu += batch->imu.size();
+      if (!batch->ground_truth.empty()) t = batch->ground_truth.back().t;
+      writer.write(*batch);
+      char suffix[96];
+      std::snprintf(suffix, sizeof suffix, "%.1f/%.1f s  %zu events", efio::nsToSeconds(t), efio::nsToSeconds(sim.duration()), events);
+      progress.update(efio::nsToSeconds(t), suffix);
+    }
+    writer.close();
+    progress.finish();
+    efio::io::writeEcdCalib(out + "/calib.txt", p.rig.cameras.front().camera);
+    efio::io::writeKalibrRig(out + "/camchain-imucam.yaml", out + "/imu.yaml", p.rig);
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double dur = efio::nsToSeconds(sim.duration());
+    std::printf("efio_sim: %s, %.1f s: %zu events (%.2f M/s), %zu frames, %zu IMU samples, %zu renders; "
+                "generated in %.1f s (%.2fx real time) -> %s\n",
+                sim.info().name.c_str(), dur, events, events / dur * 1e-6, frames, imu, sim.renderCount(), secs,
+                dur / secs, out.c_str());
+  } catch (const efio::Error& e) {
+    std::cerr << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,144 @@
+#pragma once
+// An event-camera simulator in the spirit of ESIM (Rebecq et al., CoRL 2018): ray-cast
+// scenes, an analytic trajectory, events from per-pixel log-intensity threshold crossings,
+// motion-blurred frames with limited dynamic range, and an IMU with the rig's noise model.
+// It is a Source, generated batch by batch in bounded memory, deterministic for a seed.
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "efio/camera/bearing_table.hpp"
+#include "efio/camera/rig.hpp"
+#include "efio/core/source.hpp"
+#include "efio/plugins/sim/scene.hpp"
+#include "efio/plugins/sim/trajectory.hpp"
+
+namespace efio::sim {
+
+struct EventSimParams {
+  double contrast = 0.25;        ///< mean contrast threshold C (log intensity)
+  double contrast_sigma = 0.03;  ///< per-pixel spread of C
+  Duration refractory = microseconds(50);
+  double noise_rate = 0.1;       ///< background-activity events per pixel per second
+  double log_eps = 1e-3;         ///< L = log(radiance + eps)
+  /// Adaptive render step: no pixel may change by more than max_log_change between two
+  /// renders, except a fraction `edge_fraction` of pixels (occlusion edges, which change
+  /// discontinuously whatever the step).
+  double max_log_change = 0.125;
+  double edge_fraction = 0.002;
+  Duration min_step = microseconds(50);
+  Duration max_step = milliseconds(5);
+};
+
+struct FrameSimParams {
+  bool enabled = true;
+  double rate = 24.0;                    ///< Hz
+  Duration exposure = milliseconds(5);   ///< motion blur: radiance averaged over it
+  int exposure_samples = 6;              ///< renders per exposure
+  double gain = 0.9;                     ///< DN = 255 · gain · radiance, clipped to 8 bit
+  double read_noise = 2.0;               ///< DN, Gaussian
+};
+
+struct ImuSimParams {
+  bool enabled = true;
+  double rate = 1000.0;                  ///< Hz
+  Duration time_offset_cam_imu = 0;      ///< samples are stamped t_cam + offset
+  double initial_gyro_bias_sigma = 0.005;  ///< rad/s, constant initial bias drawn per seed
+  double initial_acc_bias_sigma = 0.05;    ///< m/s²
+  bool noise = true;                     ///< white noise and bias random walk from the rig
+};
+
+struct IlluminationParams {
+  bool hdr = false;                  ///< the scene's spotlights light parts 100× brighter
+  double lights_off_start = -1.0;    ///< s; negative: lights stay on
+  double lights_off_duration = 0.0;  ///< s
+  double dim_factor = 1.0 / 50.0;    ///< illumination while off
+  double switch_duration = 0.02;     ///< s, the change is a ramp in log illumination
+};
+
+/// The DAVIS240C of the ECD (DAVIS-IJRR17 intrinsics, distortion and T_B_C) with a
+/// realistic MEMS IMU (white noise as the ECD estimator assumes, small bias random walk).
+camera::Rig defaultSimRig();
+
+struct SimParams {
+  std::string scene = "poster";  ///< a built-in scene name or a YAML file
+  TrajectoryParams trajectory;
+  EventSimParams events;
+  FrameSimParams frames;
+  ImuSimParams imu;
+  IlluminationParams illumination;
+  camera::Rig rig = defaultSimRig();
+  unsigned seed = 1;
+  Duration batch_duration = milliseconds(50);
+  Duration ground_truth_period = milliseconds(5);  ///< 200 Hz, like the ECD motion capture
+};
+
+/// Renders linear radiance images of a scene through a camera.
+class Renderer {
+ public:
+  Renderer(const Scene& scene, const camera::Camera& camera);
+  /// Radiance per pixel (row-major floats) seen by a camera at T_W_C; `illumination`
+  /// scales everything, `hdr` applies the spotlights.
+  void render(const SE3& T_W_C, double illumination, bool hdr, float* radiance, float* depth = nullptr) const;
+  const camera::Camera& camera() const { return camera_; }
+
+ private:
+  const Scene& scene_;
+  camera::Camera camera_;
+  std::vector<Eigen::Vector3f> rays_C_;  // unit ray per pixel in the camera frame
+  double pixel_angle_;
+};
+
+class SimSource final : public Source {
+ public:
+  explicit SimSource(SimParams params);
+  ~SimSource() override;
+
+  const SourceInfo& info() const override { return info_; }
+  std::optional<Batch> next() override;
+
+  const SimParams& params() const { return params_; }
+  const Scene& scene() const { return *scene_; }
+  const Renderer& renderer() const { return *renderer_; }
+  const Trajectory& trajectory() const { return *trajectory_; }
+  /// True camera pose T_W_C at time t (on the camera clock).
+  SE3 cameraPose(Timestamp t) const;
+  /// Global illumination factor at time t (1 with the lights on).
+  double illumination(Timestamp t) const;
+  /// Per-pixel contrast thresholds (positive and negative), for tests.
+  const std::vector<float>& thresholdsOn() const { return c_on_; }
+  const std::vector<float>& thresholdsOff() const { return c_off_; }
+  /// Renders taken so far (for the speed report).
+  std::size_t renderCount() const { return renders_; }
+  Duration duration() const { return end_; }
+
+ private:
+  void renderLog(Timestamp t, std::vector<float>& out);
+  void eventsUntil(Timestamp t_end, EventArray& out);
+  Frame frameAt(Timestamp t_center);
+  ImuSample imuSample(Timestamp stamp);
+
+  SimParams params_;
+  SourceInfo info_;
+  std::unique_ptr<Scene> scene_;
+  std::unique_ptr<Renderer> renderer_;
+  std::unique_ptr<Trajectory> trajectory_;
+  std::mt19937_64 rng_;
+  Duration end_;
+  Timestamp batch_start_ = 0;
+
+  // event state
+  std::vector<float> log_prev_, log_next_, ref_, c_on_, c_off_, scratch_;
+  std::vector<Timestamp> last_event_;
+  Timestamp t_events_ = 0;
+  Duration step_;
+  std::size_t renders_ = 0;
+
+  // frame, IMU and ground-truth clocks
+  std::size_t next_frame_ = 0, next_imu_ = 0, next_gt_ = 0;
+  Eigen::Vector3d gyro_bias_, acc_bias_;
+};
+
+}  // namespace efio::sim
