@@ -9,3 +9,4 @@ function(efio_add_benchmark name source)
 endfunction()
 
 efio_add_benchmark(efio_bench_ecd_parser ecd_event_parser.cpp efio::ecd)
+efio_add_benchmark(efio_bench_simulator simulator.cpp efio::sim)

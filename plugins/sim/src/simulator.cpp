@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "efio/imu/noise.hpp"
 
@@ -37,21 +38,119 @@ Renderer::Renderer(const Scene& scene, const camera::Camera& camera)
     : scene_(scene), camera_(camera), pixel_angle_(1.0 / std::max(camera.fx(), camera.fy())) {
   if (!scene.prepared()) throw ConfigError("Renderer: call Scene::validate() after building the scene");
   const camera::BearingTable table(camera);
-  rays_C_.resize(static_cast<std::size_t>(camera.width()) * static_cast<std::size_t>(camera.height()));
-  for (std::size_t i = 0; i < rays_C_.size(); ++i) rays_C_[i] = Eigen::Vector3f(table.bx()[i], table.by()[i], 1.0f).normalized();
+  const std::size_t n = static_cast<std::size_t>(camera.width()) * static_cast<std::size_t>(camera.height());
+  rx_.resize(n);
+  ry_.resize(n);
+  rz_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3f r = Eigen::Vector3f(table.bx()[i], table.by()[i], 1.0f).normalized();
+    rx_[i] = r.x();
+    ry_[i] = r.y();
+    rz_[i] = r.z();
+  }
+  for (auto* v : {&t_, &u_, &v_, &cos_, &dx_, &dy_, &dz_}) v->resize(n);
+  object_.resize(n);
 }
 
+// Ray casting in passes over all pixels (one per object), in float on contiguous arrays so
+// the compiler vectorises the geometry; texture sampling is the only scalar pass.
 void Renderer::render(const SE3& T_W_C, double illumination, bool hdr, float* radiance, float* depth) const {
+  const std::size_t n = rx_.size();
   const Eigen::Matrix3d R = T_W_C.rotationMatrix();
   const Eigen::Vector3d o = T_W_C.translation();
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  std::fill(t_.begin(), t_.end(), kInf);
+  std::fill(object_.begin(), object_.end(), -1);
+  const float* rx = rx_.data();
+  const float* ry = ry_.data();
+  const float* rz = rz_.data();
+  float* t = t_.data();
+  float* uu = u_.data();
+  float* vv = v_.data();
+  float* cs = cos_.data();
+  int* obj = object_.data();
+
+  const auto& rects = scene_.rectangles;
+  for (std::size_t k = 0; k < rects.size(); ++k) {
+    const Rectangle& r = rects[k];
+    // In the camera frame: denom = n·d, t = n·(corner − o)/denom, u = (o − corner)·u_axis + t (u_axis·d).
+    const Eigen::Vector3f nC = (R.transpose() * r.normal()).cast<float>();
+    const Eigen::Vector3f uC = (R.transpose() * r.u_axis).cast<float>();
+    const Eigen::Vector3f vC = (R.transpose() * r.v_axis).cast<float>();
+    const float num = static_cast<float>(r.normal().dot(r.corner - o));
+    const float u0 = static_cast<float>((o - r.corner).dot(r.u_axis)), v0 = static_cast<float>((o - r.corner).dot(r.v_axis));
+    const float w = static_cast<float>(r.width), h = static_cast<float>(r.height);
+    const int id = static_cast<int>(k);
+    for (std::size_t i = 0; i < n; ++i) {
+      const float denom = nC.x() * rx[i] + nC.y() * ry[i] + nC.z() * rz[i];
+      const float ti = num / denom;
+      const float ui = u0 + ti * (uC.x() * rx[i] + uC.y() * ry[i] + uC.z() * rz[i]);
+      const float vi = v0 + ti * (vC.x() * rx[i] + vC.y() * ry[i] + vC.z() * rz[i]);
+      const bool hit = (ti > 1e-4f) & (ti < t[i]) & (ui >= 0) & (vi >= 0) & (ui <= w) & (vi <= h);  // no branches
+      t[i] = hit ? ti : t[i];
+      uu[i] = hit ? ui : uu[i];
+      vv[i] = hit ? vi : vv[i];
+      cs[i] = hit ? std::abs(denom) : cs[i];
+      obj[i] = hit ? id : obj[i];
+    }
+  }
+  const auto& boxes = scene_.boxes;
+  if (!boxes.empty()) {
+    const Eigen::Matrix3f Rf = R.cast<float>();
+    for (std::size_t i = 0; i < n; ++i) {  // world ray directions
+      dx_[i] = Rf(0, 0) * rx[i] + Rf(0, 1) * ry[i] + Rf(0, 2) * rz[i];
+      dy_[i] = Rf(1, 0) * rx[i] + Rf(1, 1) * ry[i] + Rf(1, 2) * rz[i];
+      dz_[i] = Rf(2, 0) * rx[i] + Rf(2, 1) * ry[i] + Rf(2, 2) * rz[i];
+    }
+    const float* d[3] = {dx_.data(), dy_.data(), dz_.data()};
+    for (std::size_t k = 0; k < boxes.size(); ++k) {
+      const Box& b = boxes[k];
+      float lo[3], hi[3];
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = static_cast<float>(b.center[a] - b.half_size[a] - o[a]);
+        hi[a] = static_cast<float>(b.center[a] + b.half_size[a] - o[a]);
+      }
+      const int id = static_cast<int>(rects.size() + k);
+      for (std::size_t i = 0; i < n; ++i) {
+        float t_near = -kInf, t_far = kInf;
+        int face = 0;
+        for (int a = 0; a < 3; ++a) {
+          const float inv = 1.0f / d[a][i];
+          const float t0 = std::min(lo[a] * inv, hi[a] * inv), t1 = std::max(lo[a] * inv, hi[a] * inv);
+          face = t0 > t_near ? a : face;
+          t_near = std::max(t_near, t0);
+          t_far = std::min(t_far, t1);
+        }
+        if (!(t_near <= t_far && t_near > 1e-4f && t_near < t[i])) continue;
+        const int a1 = (face + 1) % 3, a2 = (face + 2) % 3;
+        // in-face coordinates, offset per face and box so each face shows another patch
+        t[i] = t_near;
+        uu[i] = t_near * d[a1][i] - lo[a1] + 10.0f * static_cast<float>(face);
+        vv[i] = t_near * d[a2][i] - lo[a2] + 3.0f * static_cast<float>(k);
+        cs[i] = std::abs(d[face][i]);
+        obj[i] = id;
+      }
+    }
+  }
+  // Shading: albedo from the texture at the footprint of the pixel.
   const bool spots = hdr && !scene_.spotlights.empty();
-  for (std::size_t i = 0; i < rays_C_.size(); ++i) {
-    const Eigen::Vector3d d = R * rays_C_[i].cast<double>();
-    const Hit h = scene_.cast(o, d, pixel_angle_);
-    double L = h.albedo * illumination;
-    if (spots && std::isfinite(h.distance)) L *= scene_.spotlightGain(h.point);
-    radiance[i] = static_cast<float>(L);
-    if (depth) depth[i] = static_cast<float>(h.distance * rays_C_[i].z());  // z in the camera frame
+  const float pa = static_cast<float>(pixel_angle_), illum = static_cast<float>(illumination);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (obj[i] < 0) {
+      radiance[i] = scene_.background_albedo * illum;
+      if (depth) depth[i] = kInf;
+      continue;
+    }
+    const std::size_t id = static_cast<std::size_t>(obj[i]);
+    const int tex = id < rects.size() ? rects[id].texture : boxes[id - rects.size()].texture;
+    const float footprint = t[i] * pa / std::max(cs[i], 0.2f);
+    float L = scene_.textures[static_cast<std::size_t>(tex)].sample(uu[i], vv[i], footprint) * illum;
+    if (spots) {
+      const Eigen::Vector3d dir = R * Eigen::Vector3d(rx[i], ry[i], rz[i]);
+      L *= static_cast<float>(scene_.spotlightGain(o + static_cast<double>(t[i]) * dir));
+    }
+    radiance[i] = L;
+    if (depth) depth[i] = t[i] * rz[i];  // z in the camera frame
   }
 }
 

@@ -1,6 +1,8 @@
 #include "efio/plugins/sim/texture.hpp"
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <random>
 
 #include <opencv2/imgproc.hpp>
@@ -86,7 +88,7 @@ Texture::Texture(const TextureParams& p) : texel_size_(p.texel_size) {
     case TexturePattern::Shapes: img = shapes(p.size, rng); break;
   }
   img = 0.5 + p.contrast * (img - 0.5);
-  cv::GaussianBlur(img, img, cv::Size(0, 0), 0.8);  // band-limit the base level
+  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.5);  // band-limit: edges span ~1 pixel at 1.5 m
   cv::max(img, 0.02, img);
   cv::min(img, 1.0, img);
   buildPyramid(img);
@@ -97,49 +99,27 @@ Texture::Texture(const cv::Mat& albedo, double texel_size) : texel_size_(texel_s
   buildPyramid(albedo);
 }
 
-void Texture::buildPyramid(const cv::Mat& base) {
+void Texture::buildPyramid(const cv::Mat& image) {
+  // Sizes become powers of two (wrapping by mask); each level halves exactly.
+  auto pow2 = [](int n) {
+    int p = 1;
+    while (p < n) p <<= 1;
+    return p;
+  };
+  cv::Mat base = image;
+  if (pow2(image.cols) != image.cols || pow2(image.rows) != image.rows) {
+    cv::resize(image, base, cv::Size(pow2(image.cols), pow2(image.rows)), 0, 0, cv::INTER_LINEAR);
+    texel_size_ *= static_cast<double>(image.cols) / base.cols;
+  }
   levels_.push_back(base);
   while (levels_.back().cols > 8 && levels_.back().rows > 8) {
     cv::Mat down;
     cv::pyrDown(levels_.back(), down);
     levels_.push_back(down);
   }
-  for (std::size_t l = 0; l < levels_.size(); ++l)
-    inv_scale_.push_back(static_cast<double>(levels_[l].cols) / (texel_size_ * levels_[0].cols));
-}
-
-float Texture::bilinear(int level, double u_m, double v_m) const {
-  const cv::Mat& img = levels_[static_cast<std::size_t>(level)];
-  const double s = inv_scale_[static_cast<std::size_t>(level)];
-  const double x = u_m * s - 0.5, y = v_m * s - 0.5;
-  const double fx = std::floor(x), fy = std::floor(y);
-  const float ax = static_cast<float>(x - fx), ay = static_cast<float>(y - fy);
-  // the texture repeats; sizes need not be powers of two
-  auto wrap = [](long i, int n) {
-    i %= n;
-    return static_cast<int>(i < 0 ? i + n : i);
-  };
-  const long ix = static_cast<long>(fx), iy = static_cast<long>(fy);
-  const int x0 = wrap(ix, img.cols), y0 = wrap(iy, img.rows);
-  const int x1 = x0 + 1 == img.cols ? 0 : x0 + 1, y1 = y0 + 1 == img.rows ? 0 : y0 + 1;
-  const float* r0 = img.ptr<float>(y0);
-  const float* r1 = img.ptr<float>(y1);
-  return (1 - ay) * ((1 - ax) * r0[x0] + ax * r0[x1]) + ay * ((1 - ax) * r1[x0] + ax * r1[x1]);
-}
-
-float Texture::sample(double u_m, double v_m, double footprint) const {
-  // Level of detail: log2 of the footprint in base texels, blended between the two nearest
-  // levels (trilinear), so nothing pops as the distance changes.
-  const double texels = footprint / texel_size_;
-  if (texels <= 1.0) return bilinear(0, u_m, v_m);
-  int exponent;
-  const double mantissa = std::frexp(texels, &exponent);  // texels = m · 2^e, m in [0.5, 1)
-  const double lod = (exponent - 1) + (2.0 * mantissa - 1.0);  // piecewise-linear log2
-  const int max_level = static_cast<int>(levels_.size()) - 1;
-  const int l0 = std::min(static_cast<int>(lod), max_level);
-  if (l0 == max_level) return bilinear(l0, u_m, v_m);
-  const float w1 = static_cast<float>(lod - l0);
-  return (1 - w1) * bilinear(l0, u_m, v_m) + w1 * bilinear(l0 + 1, u_m, v_m);
+  for (const cv::Mat& m : levels_)
+    view_.push_back({m.ptr<float>(), static_cast<int>(m.step1()), m.cols - 1, m.rows - 1,
+                     static_cast<float>(m.cols / (texel_size_ * levels_[0].cols))});
 }
 
 }  // namespace efio::sim

@@ -37,12 +37,6 @@ struct Spotlight {
   double gain = 100.0;
 };
 
-struct Hit {
-  double distance = 0.0;  ///< along the ray (unit direction), m
-  float albedo = 0.0f;
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();
-};
-
 class Scene {
  public:
   std::string name;
@@ -55,10 +49,6 @@ class Scene {
   /// around this pose).
   Eigen::Vector3d camera_position = Eigen::Vector3d(0, 0, 1);
   Eigen::Vector3d look_at = Eigen::Vector3d(0, 1, 1);
-
-  /// The nearest surface along a ray with unit direction; `pixel_angle` (rad) sets the
-  /// texture footprint. A miss returns the background at infinity.
-  Hit cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double pixel_angle) const;
 
   /// Illumination gain of the spotlights at a point (1 outside them).
   double spotlightGain(const Eigen::Vector3d& p) const;

@@ -27,7 +27,7 @@ struct EventSimParams {
   /// renders, except a fraction `edge_fraction` of pixels (occlusion edges, which change
   /// discontinuously whatever the step).
   double max_log_change = 0.125;
-  double edge_fraction = 0.002;
+  double edge_fraction = 0.02;
   Duration min_step = microseconds(50);
   Duration max_step = milliseconds(5);
 };
@@ -87,8 +87,11 @@ class Renderer {
  private:
   const Scene& scene_;
   camera::Camera camera_;
-  std::vector<Eigen::Vector3f> rays_C_;  // unit ray per pixel in the camera frame
+  std::vector<float> rx_, ry_, rz_;  // unit ray per pixel in the camera frame
   double pixel_angle_;
+  // per-render scratch: the nearest hit per pixel
+  mutable std::vector<float> t_, u_, v_, cos_, dx_, dy_, dz_;
+  mutable std::vector<int> object_;
 };
 
 class SimSource final : public Source {
@@ -110,6 +113,9 @@ class SimSource final : public Source {
   /// Per-pixel contrast thresholds (positive and negative), for tests.
   const std::vector<float>& thresholdsOn() const { return c_on_; }
   const std::vector<float>& thresholdsOff() const { return c_off_; }
+  /// The IMU biases of the next sample (they random-walk when the noise is on).
+  const Eigen::Vector3d& gyroBias() const { return gyro_bias_; }
+  const Eigen::Vector3d& accBias() const { return acc_bias_; }
   /// Renders taken so far (for the speed report).
   std::size_t renderCount() const { return renders_; }
   Duration duration() const { return end_; }
