@@ -87,7 +87,7 @@ TEST_CASE("simulated IMU samples integrate back to the ground truth over 1 s", "
   for (bool noise : {false, true}) {
     SimParams p = shortSequence("poster", 1.5);
     p.frames.enabled = false;
-    p.events.noise_rate = 0;
+    p.events.enabled = false;
     p.imu.noise = noise;
     SimSource sim(p);
     const Batch all = drain(sim);

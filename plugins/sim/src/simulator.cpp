@@ -187,7 +187,7 @@ SimSource::SimSource(SimParams params)
   info_.name = "efio-sim:" + scene_->name;
   info_.width = cam.camera.width();
   info_.height = cam.camera.height();
-  info_.has_events = true;
+  info_.has_events = p.events.enabled;
   info_.has_imu = p.imu.enabled;
   info_.has_frames = p.frames.enabled;
   info_.has_ground_truth = true;
@@ -352,7 +352,7 @@ std::optional<Batch> SimSource::next() {
   if (batch_start_ >= end_) return std::nullopt;
   const Timestamp b0 = batch_start_, b1 = std::min(end_, batch_start_ + params_.batch_duration);
   Batch b;
-  eventsUntil(b1, b.events);
+  if (params_.events.enabled) eventsUntil(b1, b.events);
   if (params_.imu.enabled) {
     const double period = 1e9 / params_.imu.rate;
     for (;;) {

@@ -18,6 +18,7 @@
 namespace efio::sim {
 
 struct EventSimParams {
+  bool enabled = true;
   double contrast = 0.25;        ///< mean contrast threshold C (log intensity)
   double contrast_sigma = 0.03;  ///< per-pixel spread of C
   Duration refractory = microseconds(50);
