@@ -3,6 +3,9 @@
 #include <filesystem>
 #include <random>
 #include <string>
+#include <vector>
+
+#include <unistd.h>
 
 #include <Eigen/Core>
 
@@ -23,9 +26,20 @@ inline double uniform(double lo, double hi) {
   return std::uniform_real_distribution<double>(lo, hi)(rng());
 }
 
-/// A fresh empty directory under the system temp dir, named after the test.
+/// A fresh empty directory under the system temp dir, named after the test and the process
+/// (ctest runs test cases in parallel processes).
 inline std::filesystem::path scratchDir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("efio-test-" + name);
+  // Removed when the test program exits.
+  struct Cleanup {
+    std::vector<std::filesystem::path> dirs;
+    ~Cleanup() {
+      std::error_code ec;
+      for (const auto& d : dirs) std::filesystem::remove_all(d, ec);
+    }
+  };
+  static Cleanup cleanup;
+  const auto dir = std::filesystem::temp_directory_path() / ("efio-test-" + name + "-" + std::to_string(::getpid()));
+  cleanup.dirs.push_back(dir);
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
