@@ -17,3 +17,7 @@ efio_target_warnings(efio_inspect)
 add_executable(efio_sim efio_sim.cpp)
 target_link_libraries(efio_sim PRIVATE efio::sim efio::ecd)
 efio_target_warnings(efio_sim)
+
+add_executable(efio_render efio_render.cpp)
+target_link_libraries(efio_render PRIVATE efio::ecd)
+efio_target_warnings(efio_render)

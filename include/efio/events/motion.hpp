@@ -1,0 +1,53 @@
+#pragma once
+// The camera motion inside an event window: T_{C(t_ref)}_{C(t)}, mapping points of the
+// camera at time t into the camera at the reference time (the frame time t_k).
+#include <concepts>
+
+#include "efio/core/se3.hpp"
+#include "efio/imu/propagation.hpp"
+
+namespace efio::events {
+
+/// A motion model: the relative pose at any time of the window.
+template <class M>
+concept CameraMotion = requires(const M m, Timestamp t) {
+  { m.reference() } -> std::convertible_to<Timestamp>;
+  { m.relative(t) } -> std::same_as<SE3>;
+};
+
+/// Constant velocity of the camera, expressed in the camera frame: angular rate ω (rad/s)
+/// and linear velocity v (m/s). T_ref_t = Exp((t − t_ref) [v; ω]).
+class ConstantVelocityMotion {
+ public:
+  ConstantVelocityMotion(Timestamp t_ref, const Eigen::Vector3d& omega, const Eigen::Vector3d& v = Eigen::Vector3d::Zero())
+      : t_ref_(t_ref) {
+    twist_ << v, omega;
+  }
+  Timestamp reference() const { return t_ref_; }
+  SE3 relative(Timestamp t) const { return SE3::exp(nsToSeconds(t - t_ref_) * twist_); }
+
+ private:
+  Timestamp t_ref_;
+  Vector6d twist_;
+};
+
+/// The motion integrated from the IMU over the window (imu::WindowMotion of the body),
+/// moved to a camera with extrinsics T_B_C: T_Cref_Ct = T_C_B T_Bref_Bt T_B_C.
+class ImuCameraMotion {
+ public:
+  ImuCameraMotion(const imu::WindowMotion& body, const SE3& T_B_C, Timestamp t_ref)
+      : body_(body), T_B_C_(T_B_C), T_C_B_(T_B_C.inverse()), t_ref_(t_ref), T_Bref_W_(body.poseAt(t_ref).inverse()) {}
+  Timestamp reference() const { return t_ref_; }
+  SE3 relative(Timestamp t) const { return T_C_B_ * (T_Bref_W_ * body_.poseAt(t)) * T_B_C_; }
+
+ private:
+  const imu::WindowMotion& body_;
+  SE3 T_B_C_, T_C_B_;
+  Timestamp t_ref_;
+  SE3 T_Bref_W_;
+};
+
+static_assert(CameraMotion<ConstantVelocityMotion>);
+static_assert(CameraMotion<ImuCameraMotion>);
+
+}  // namespace efio::events
