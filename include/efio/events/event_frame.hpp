@@ -54,13 +54,7 @@ class EventFrameRenderer {
   template <CameraMotion M>
   void renderFast(std::span<const Event> events, const M& motion, const InverseDepthMap& depth, cv::Mat& frame) {
     clear();
-    if (!events.empty()) {
-      switch (camera_.distortion().type) {
-        case camera::DistortionType::None: fastPath<camera::DistortionType::None>(events, motion, depth); break;
-        case camera::DistortionType::RadTan: fastPath<camera::DistortionType::RadTan>(events, motion, depth); break;
-        case camera::DistortionType::Equidistant: fastPath<camera::DistortionType::Equidistant>(events, motion, depth); break;
-      }
-    }
+    fastPath(events, motion, depth, [this](const Event& e, std::size_t, float u, float v) { vote(u, v, weight(e)); });
     copyOut(frame);
   }
 
@@ -68,14 +62,25 @@ class EventFrameRenderer {
   template <CameraMotion M>
   void renderExact(std::span<const Event> events, const M& motion, const InverseDepthMap& depth, cv::Mat& frame) {
     clear();
-    for (const Event& e : events) {
-      const std::size_t i = bearings_.index(e.x, e.y);
-      const double rho = depth.per_pixel ? depth.per_pixel[i] : depth.constant;
-      const Eigen::Vector3d p = camera_.backProject(Eigen::Vector2d(e.x, e.y)) / rho;
-      const auto px = camera_.project(motion.relative(e.t) * p);
-      if (px) vote(static_cast<float>(px->x()), static_cast<float>(px->y()), weight(e));
-    }
+    exactPath(events, motion, depth, [this](const Event& e, std::size_t, float u, float v) { vote(u, v, weight(e)); });
     copyOut(frame);
+  }
+
+  /// The warped position x'_i of every event (for comparing the two paths); events that
+  /// land behind the camera get NaN.
+  template <CameraMotion M>
+  std::vector<Eigen::Vector2f> warpedPositions(std::span<const Event> events, const M& motion, const InverseDepthMap& depth,
+                                               bool exact) {
+    std::vector<Eigen::Vector2f> out(events.size(), Eigen::Vector2f::Constant(NAN));
+    auto keep = [&out](const Event&, std::size_t j, float u, float v) {
+      if (u > -1e8f) out[j] = Eigen::Vector2f(u, v);
+    };
+    if (exact) {
+      exactPath(events, motion, depth, keep);
+    } else {
+      fastPath(events, motion, depth, keep);
+    }
+    return out;
   }
 
  private:
@@ -123,8 +128,34 @@ class EventFrameRenderer {
     }
   }
 
-  template <camera::DistortionType D, CameraMotion M>
-  void fastPath(std::span<const Event> events, const M& motion, const InverseDepthMap& depth) {
+  template <CameraMotion M, class Sink>
+  void exactPath(std::span<const Event> events, const M& motion, const InverseDepthMap& depth, Sink&& sink) {
+    for (std::size_t j = 0; j < events.size(); ++j) {
+      const Event& e = events[j];
+      const std::size_t i = bearings_.index(e.x, e.y);
+      const double rho = depth.per_pixel ? depth.per_pixel[i] : depth.constant;
+      const Eigen::Vector3d p = camera_.backProject(Eigen::Vector2d(e.x, e.y)) / rho;
+      const auto px = camera_.project(motion.relative(e.t) * p);
+      if (px) {
+        sink(e, j, static_cast<float>(px->x()), static_cast<float>(px->y()));
+      } else {
+        sink(e, j, -1e9f, -1e9f);
+      }
+    }
+  }
+
+  template <CameraMotion M, class Sink>
+  void fastPath(std::span<const Event> events, const M& motion, const InverseDepthMap& depth, Sink&& sink) {
+    if (events.empty()) return;
+    switch (camera_.distortion().type) {
+      case camera::DistortionType::None: fastPathFor<camera::DistortionType::None>(events, motion, depth, sink); break;
+      case camera::DistortionType::RadTan: fastPathFor<camera::DistortionType::RadTan>(events, motion, depth, sink); break;
+      case camera::DistortionType::Equidistant: fastPathFor<camera::DistortionType::Equidistant>(events, motion, depth, sink); break;
+    }
+  }
+
+  template <camera::DistortionType D, CameraMotion M, class Sink>
+  void fastPathFor(std::span<const Event> events, const M& motion, const InverseDepthMap& depth, Sink& sink) {
     const auto& dk = camera_.distortion().k;
     const std::array<float, 5> k = {static_cast<float>(dk[0]), static_cast<float>(dk[1]), static_cast<float>(dk[2]),
                                     static_cast<float>(dk[3]), static_cast<float>(dk[4])};
@@ -167,7 +198,7 @@ class EventFrameRenderer {
         u_[j] = front ? fx * x + cx : -1e9f;  // behind the camera: dropped by vote()
         v_[j] = front ? fy * y + cy : -1e9f;
       }
-      for (std::size_t j = 0; j < n; ++j) vote(u_[j], v_[j], weight(ev[j]));
+      for (std::size_t j = 0; j < n; ++j) sink(ev[j], begin + j, u_[j], v_[j]);
       begin = end;
     }
   }

@@ -43,7 +43,7 @@ class FixedDurationWindow {
   FixedDurationWindow() = default;
   explicit FixedDurationWindow(Params p) : p_(p) {}
   std::span<const Event> select(const EventBuffer& buffer, Timestamp t_k) const {
-    return buffer.sliceTime(t_k - p_.span, t_k + 1);  // (t_k − span, t_k]
+    return buffer.sliceTime(t_k - p_.span + 1, t_k + 1);  // (t_k − span, t_k]
   }
   const Params& params() const { return p_; }
 

@@ -1,0 +1,79 @@
+#include <catch2/catch.hpp>
+
+#include "efio/events/depth.hpp"
+#include "efio/events/window.hpp"
+
+using efio::Event;
+using efio::EventBuffer;
+
+namespace {
+EventBuffer bufferWithRate(double rate_hz, double seconds) {
+  EventBuffer b(1'000'000);
+  const auto period = static_cast<efio::Duration>(1e9 / rate_hz);
+  for (efio::Timestamp t = 0; t < efio::secondsToNs(seconds); t += period) b.push(Event{t, 1, 2, true});
+  return b;
+}
+}  // namespace
+
+TEST_CASE("fixed-count window: the N events before t_k, or all when fewer", "[events]") {
+  const EventBuffer b = bufferWithRate(100'000, 1.0);  // one event every 10 µs
+  const efio::events::FixedCountWindow w({15000});
+  const auto s = w.select(b, efio::milliseconds(500));
+  REQUIRE(s.size() == 15000);
+  CHECK(s.back().t == efio::milliseconds(500));
+  CHECK(s.front().t == efio::milliseconds(500) - 14999 * 10'000);
+  CHECK(efio::events::FixedCountWindow({1'000'000}).select(b, efio::milliseconds(100)).size() == 10001);  // N > buffer
+  CHECK(w.select(EventBuffer(10), 0).empty());
+}
+
+TEST_CASE("fixed-duration window: the events of (t_k - span, t_k]", "[events]") {
+  const EventBuffer b = bufferWithRate(100'000, 1.0);
+  const efio::events::FixedDurationWindow w({efio::milliseconds(30)});
+  const auto s = w.select(b, efio::milliseconds(500));
+  REQUIRE(s.size() == 3000);
+  CHECK(s.front().t > efio::milliseconds(470));
+  CHECK(s.back().t == efio::milliseconds(500));
+}
+
+TEST_CASE("event-rate gate flags no motion below 1e3 events/s over 20 ms", "[events]") {
+  const efio::events::EventRateGate gate;
+  const EventBuffer slow = bufferWithRate(500, 1.0), fast = bufferWithRate(5000, 1.0);
+  CHECK(gate.rate(slow, efio::milliseconds(500)) == Approx(500).epsilon(0.1));
+  CHECK(gate.isStill(slow, efio::milliseconds(500)));
+  CHECK_FALSE(gate.isStill(fast, efio::milliseconds(500)));
+  CHECK(gate.isStill(fast, efio::milliseconds(1100)));  // 100 ms after the last event
+}
+
+TEST_CASE("depth sources: constant, median of landmarks, interpolated", "[events]") {
+  using efio::events::LandmarkInView;
+  CHECK_THROWS_WITH(efio::events::ConstantDepth({0.0}), "ConstantDepth: the depth must be positive and finite");
+  CHECK_THROWS_AS(efio::events::ConstantDepth({NAN}), efio::ConfigError);
+  CHECK(efio::events::ConstantDepth({4.0}).inverseDepth().constant == 0.25f);
+
+  efio::events::MedianLandmarkDepth median;
+  CHECK(median.inverseDepth().constant == 0.5f);  // the fallback before any landmark
+  const std::vector<LandmarkInView> few = {{{10, 10}, 1.0f}, {{20, 20}, NAN}};
+  median.update(few, 240, 180);
+  CHECK(median.depth() == 2.0f);  // too few valid landmarks: unchanged
+  const std::vector<LandmarkInView> lms = {{{10, 10}, 1.0f}, {{20, 20}, 3.0f}, {{30, 30}, -1.0f}, {{40, 40}, 2.0f},
+                                           {{50, 50}, NAN}, {{60, 60}, 5.0f}, {{70, 70}, 4.0f}};
+  median.update(lms, 240, 180);
+  CHECK(median.depth() == 3.0f);  // median of 1 2 3 4 5, invalid ones skipped
+
+  // A plane whose depth is linear in the pixel: interpolation inside the hull is exact.
+  efio::events::InterpolatedDepth interp({2.0, 1});
+  std::vector<LandmarkInView> plane;
+  for (float u : {20.0f, 120.0f, 220.0f})
+    for (float v : {20.0f, 90.0f, 160.0f}) plane.push_back({{u, v}, 1.0f + 0.01f * u + 0.005f * v});
+  interp.update(plane, 240, 180);
+  const auto map = interp.inverseDepth();
+  REQUIRE(map.per_pixel);
+  for (int v : {30, 75, 140})
+    for (int u : {40, 100, 200}) {
+      const float z = 1.0f + 0.01f * (u + 0.5f) + 0.005f * (v + 0.5f);
+      INFO("pixel " << u << "," << v);
+      CHECK(1.0f / map.per_pixel[v * 240 + u] == Approx(z).epsilon(1e-4));
+    }
+  // Outside the hull: the median of the landmarks (u = 120, v = 90: 1 + 1.2 + 0.45).
+  CHECK(1.0f / map.per_pixel[5 * 240 + 5] == Approx(2.65f));
+}
