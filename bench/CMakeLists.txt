@@ -10,3 +10,4 @@ endfunction()
 
 efio_add_benchmark(efio_bench_ecd_parser ecd_event_parser.cpp efio::ecd)
 efio_add_benchmark(efio_bench_simulator simulator.cpp efio::sim)
+efio_add_benchmark(efio_bench_motion_compensation motion_compensation.cpp efio::core)

@@ -12,6 +12,8 @@
 // one-pixel border that is discarded.
 #include <algorithm>
 #include <array>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <span>
 #include <vector>
@@ -27,7 +29,7 @@
 namespace efio::events {
 
 struct EventFrameParams {
-  Duration bucket = microseconds(1000);  ///< fast path: time span of one linearised warp
+  Duration bucket = microseconds(2000);  ///< fast path: time span of one linearised warp
   bool signed_polarity = false;          ///< vote ±1 by polarity instead of +1 (tracker: +1)
 };
 
@@ -168,36 +170,62 @@ class EventFrameRenderer {
     while (begin < events.size()) {
       // One bucket: events in [t0, t0 + bucket).
       const Timestamp t0 = events[begin].t;
-      std::size_t end = begin;
-      while (end < events.size() && events[end].t < t0 + bucket) ++end;
+      const std::size_t end = static_cast<std::size_t>(
+          std::lower_bound(events.begin() + static_cast<std::ptrdiff_t>(begin), events.end(), t0 + bucket,
+                           [](const Event& e, Timestamp t) { return e.t < t; }) -
+          events.begin());
       // The warp at the bucket's middle and its rate of change (chord of the bucket):
-      // p(t) = (R + Δt·dR) b + ρ (t_m + Δt·dt), Δt = t − t_mid (s).
-      const Timestamp t_mid = t0 + bucket / 2;
-      const SE3 T0 = motion.relative(t0), T1 = motion.relative(t0 + bucket), Tm = motion.relative(t_mid);
-      const double inv_span = 1.0 / nsToSeconds(bucket);
+      // p(t) = (R + Δt·dR) b + ρ (t_m + Δt·dt), Δt = t − t_mid (s). The chord ends at the
+      // bucket's last event, so it never reaches past the motion's window.
+      const Timestamp t1 = events[end - 1].t;
+      const Timestamp t_mid = t0 + (t1 - t0) / 2;
+      const SE3 T0 = motion.relative(t0);
+      const SE3 T1 = t1 == t0 ? T0 : motion.relative(t1), Tm = t1 == t0 ? T0 : motion.relative(t_mid);
+      const double inv_span = t1 > t0 ? 1.0 / nsToSeconds(t1 - t0) : 0.0;
       const Eigen::Matrix3f R = Tm.rotationMatrix().cast<float>();
       const Eigen::Matrix3f dR = ((T1.rotationMatrix() - T0.rotationMatrix()) * inv_span).cast<float>();
       const Eigen::Vector3f t = Tm.translation().cast<float>();
       const Eigen::Vector3f dt = ((T1.translation() - T0.translation()) * inv_span).cast<float>();
       const std::size_t n = end - begin;
-      u_.resize(std::max(u_.size(), n));
-      v_.resize(std::max(v_.size(), n));
+      for (auto* buf : {&u_, &v_, &b0_, &b1_, &rho_, &s_}) buf->resize(std::max(buf->size(), n));
       const Event* ev = events.data() + begin;
-      for (std::size_t j = 0; j < n; ++j) {  // vectorisable: no branches, no calls
+      // Pass 1, the gathers: bearing, inverse depth and time offset of each event.
+      for (std::size_t j = 0; j < n; ++j) {
         const std::size_t i = static_cast<std::size_t>(ev[j].y) * static_cast<std::size_t>(w_) + ev[j].x;
-        const float rho = depth.per_pixel ? depth.per_pixel[i] : depth.constant;
-        const float s = static_cast<float>(nsToSeconds(ev[j].t - t_mid));
-        const float b0 = bx[i], b1 = by[i];
-        const float px = (R(0, 0) + s * dR(0, 0)) * b0 + (R(0, 1) + s * dR(0, 1)) * b1 + (R(0, 2) + s * dR(0, 2)) + rho * (t.x() + s * dt.x());
-        const float py = (R(1, 0) + s * dR(1, 0)) * b0 + (R(1, 1) + s * dR(1, 1)) * b1 + (R(1, 2) + s * dR(1, 2)) + rho * (t.y() + s * dt.y());
-        const float pz = (R(2, 0) + s * dR(2, 0)) * b0 + (R(2, 1) + s * dR(2, 1)) * b1 + (R(2, 2) + s * dR(2, 2)) + rho * (t.z() + s * dt.z());
-        const bool front = pz > 1e-6f;
-        const float iz = 1.0f / (front ? pz : 1.0f);
+        b0_[j] = bx[i];
+        b1_[j] = by[i];
+        rho_[j] = depth.per_pixel ? depth.per_pixel[i] : depth.constant;
+        s_[j] = static_cast<float>(ev[j].t - t_mid) * 1e-9f;
+      }
+      // Pass 2, pure arithmetic on contiguous arrays (vectorised):
+      // p = P0 + s P1 with P0 = R b + ρ t and P1 = dR b + ρ dt, b = (bx, by, 1).
+      const float r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2), r10 = R(1, 0), r11 = R(1, 1), r12 = R(1, 2);
+      const float r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
+      const float d00 = dR(0, 0), d01 = dR(0, 1), d02 = dR(0, 2), d10 = dR(1, 0), d11 = dR(1, 1), d12 = dR(1, 2);
+      const float d20 = dR(2, 0), d21 = dR(2, 1), d22 = dR(2, 2);
+      const float tx = t.x(), ty = t.y(), tz = t.z(), vx = dt.x(), vy = dt.y(), vz = dt.z();
+      const float* __restrict B0 = b0_.data();
+      const float* __restrict B1 = b1_.data();
+      const float* __restrict RHO = rho_.data();
+      const float* __restrict S = s_.data();
+      float* __restrict U = u_.data();
+      float* __restrict V = v_.data();
+      for (std::size_t j = 0; j < n; ++j) {
+        const float b0 = B0[j], b1 = B1[j], rho = RHO[j], sj = S[j];
+        const float px = (r00 * b0 + r01 * b1 + r02 + rho * tx) + sj * (d00 * b0 + d01 * b1 + d02 + rho * vx);
+        const float py = (r10 * b0 + r11 * b1 + r12 + rho * ty) + sj * (d10 * b0 + d11 * b1 + d12 + rho * vy);
+        const float pz = (r20 * b0 + r21 * b1 + r22 + rho * tz) + sj * (d20 * b0 + d21 * b1 + d22 + rho * vz);
+        // No float compare or select: under the default -ftrapping-math GCC does not
+        // vectorise a loop mixing them with divisions. The sign bit of pz − ε gives the
+        // mask m (1 in front of the camera, 0 behind).
+        const float m = static_cast<float>(1u - (std::bit_cast<std::uint32_t>(pz - 1e-6f) >> 31));
+        const float iz = 1.0f / (pz * m + (1.0f - m));
         float x = px * iz, y = py * iz;
         distort<D>(k, x, y);
-        u_[j] = front ? fx * x + cx : -1e9f;  // behind the camera: dropped by vote()
-        v_[j] = front ? fy * y + cy : -1e9f;
+        U[j] = (fx * x + cx) * m - 1e9f * (1.0f - m);  // behind the camera: dropped by vote()
+        V[j] = (fy * y + cy) * m - 1e9f * (1.0f - m);
       }
+      // Pass 3, the votes.
       for (std::size_t j = 0; j < n; ++j) sink(ev[j], begin + j, u_[j], v_[j]);
       begin = end;
     }
@@ -208,7 +236,8 @@ class EventFrameRenderer {
   EventFrameParams p_;
   int w_, h_;
   std::vector<float> acc_;     // (w + 2) x (h + 2), with a one-pixel border for stray votes
-  std::vector<float> u_, v_;   // warped coordinates of one bucket
+  std::vector<float> u_, v_;                // warped coordinates of one bucket
+  std::vector<float> b0_, b1_, rho_, s_;    // its events' bearings, inverse depths, times
 };
 
 /// An 8-bit image for the tracker. Fixed scale (the original's): `white_events` events make
