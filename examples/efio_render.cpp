@@ -1,7 +1,7 @@
 // efio_render: one event frame from an ECD events.txt, with or without motion compensation.
 //   efio_render --events FILE --calib calib.txt [--from T0 --to T1 | --count N [--start T0]]
 //               [--angular-velocity WX WY WZ] [--velocity VX VY VZ --depth Z] [--exact]
-//               [--white N | --adaptive] --out frame.png
+//               [--groundtruth groundtruth.txt] [--white N | --adaptive] --out frame.png
 // The motion is constant over the window, in the camera frame (rad/s, m/s); events are
 // warped to the time of the window's last event. Prints the number of events and the
 // sharpness (variance) of the frame, and that of the same events without compensation.
@@ -15,6 +15,7 @@
 
 #include "efio/events/event_frame.hpp"
 #include "efio/io/calibration.hpp"
+#include "efio/io/trajectory.hpp"
 #include "efio/plugins/ecd/line_parsers.hpp"
 #include "efio/plugins/ecd/line_reader.hpp"
 
@@ -25,6 +26,7 @@ const char* kUsage = R"(usage: efio_render --events FILE --calib CALIB --out fra
   --count N [--start T0]     N events (from T0, default the first event); default 15000
   --angular-velocity WX WY WZ  camera rotation rate, rad/s, camera frame
   --velocity VX VY VZ        camera velocity, m/s, camera frame (needs --depth)
+  --groundtruth FILE         take the motion from camera poses T_W_C (t px py pz qx qy qz qw)
   --depth Z                  scene depth for the warp, m (default 2)
   --exact                    per-event pose and full camera model (default: fast path)
   --white N                  events per white pixel in the PNG (default 4)
@@ -42,7 +44,7 @@ double number(const std::string& flag, const char* text) {
 
 int main(int argc, char** argv) {
   try {
-    std::string events_path, calib_path, out_path;
+    std::string events_path, calib_path, out_path, groundtruth_path;
     std::optional<double> from, to, start;
     std::size_t count = 15000;
     Eigen::Vector3d omega = Eigen::Vector3d::Zero(), velocity = Eigen::Vector3d::Zero();
@@ -75,6 +77,8 @@ int main(int argc, char** argv) {
         for (int k = 0; k < 3; ++k) omega[k] = number(a, value());
       } else if (a == "--velocity") {
         for (int k = 0; k < 3; ++k) velocity[k] = number(a, value());
+      } else if (a == "--groundtruth") {
+        groundtruth_path = value();
       } else if (a == "--depth") {
         depth = number(a, value());
       } else if (a == "--exact") {
@@ -112,14 +116,21 @@ int main(int argc, char** argv) {
     }
     if (events.empty()) throw efio::DataError("efio_render: no events in the requested window");
 
-    const efio::events::ConstantVelocityMotion motion(events.back().t, omega, velocity);
     const efio::events::ConstantDepth depth_source({depth});
     efio::events::EventFrameRenderer renderer(cam);
     cv::Mat frame, plain;
-    if (exact) {
-      renderer.renderExact(events, motion, depth_source.inverseDepth(), frame);
+    auto render = [&](const auto& motion) {
+      if (exact) {
+        renderer.renderExact(events, motion, depth_source.inverseDepth(), frame);
+      } else {
+        renderer.renderFast(events, motion, depth_source.inverseDepth(), frame);
+      }
+    };
+    if (!groundtruth_path.empty()) {
+      const auto trajectory = efio::io::readTrajectory(groundtruth_path);
+      render(efio::events::TrajectoryMotion(trajectory, events.back().t));
     } else {
-      renderer.renderFast(events, motion, depth_source.inverseDepth(), frame);
+      render(efio::events::ConstantVelocityMotion(events.back().t, omega, velocity));
     }
     // The baseline: the same voting without motion.
     renderer.renderFast(events, efio::events::ConstantVelocityMotion(events.back().t, Eigen::Vector3d::Zero()),

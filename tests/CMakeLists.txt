@@ -36,10 +36,11 @@ if(TARGET efio::rosbag)
 endif()
 
 # The command-line programs, run as a user runs them.
-if(TARGET efio_inspect)
-  target_sources(efio_plugin_tests PRIVATE plugins/test_inspect.cpp)
-  target_compile_definitions(efio_plugin_tests PRIVATE EFIO_INSPECT_BIN="$<TARGET_FILE:efio_inspect>")
-  add_dependencies(efio_plugin_tests efio_inspect)
+if(EFIO_BUILD_EXAMPLES)
+  target_sources(efio_plugin_tests PRIVATE plugins/test_programs.cpp)
+  target_compile_definitions(efio_plugin_tests PRIVATE EFIO_INSPECT_BIN="$<TARGET_FILE:efio_inspect>"
+                                                       EFIO_RENDER_BIN="$<TARGET_FILE:efio_render>")
+  add_dependencies(efio_plugin_tests efio_inspect efio_render)
 endif()
 
 # The installed package works for an outside project (tests/consumer).

@@ -1,9 +1,12 @@
 #pragma once
 // The camera motion inside an event window: T_{C(t_ref)}_{C(t)}, mapping points of the
 // camera at time t into the camera at the reference time (the frame time t_k).
+#include <algorithm>
 #include <concepts>
 
+#include "efio/core/error.hpp"
 #include "efio/core/se3.hpp"
+#include "efio/core/stamped_pose.hpp"
 #include "efio/imu/propagation.hpp"
 
 namespace efio::events {
@@ -47,7 +50,35 @@ class ImuCameraMotion {
   SE3 T_Bref_W_;
 };
 
+/// The motion read off a trajectory of camera poses T_W_C (e.g. a dataset's ground truth),
+/// interpolated in SE(3) between its samples and clamped at its ends.
+class TrajectoryMotion {
+ public:
+  TrajectoryMotion(const Trajectory& T_W_C, Timestamp t_ref) : trajectory_(T_W_C), t_ref_(t_ref) {
+    if (T_W_C.empty()) throw DataError("TrajectoryMotion: empty trajectory");
+    T_ref_W_ = poseAt(t_ref).inverse();
+  }
+  Timestamp reference() const { return t_ref_; }
+  SE3 relative(Timestamp t) const { return T_ref_W_ * poseAt(t); }
+
+  SE3 poseAt(Timestamp t) const {
+    const auto& tr = trajectory_;
+    if (t <= tr.front().t) return tr.front().pose;
+    if (t >= tr.back().t) return tr.back().pose;
+    const auto it = std::upper_bound(tr.begin(), tr.end(), t, [](Timestamp x, const StampedPose& p) { return x < p.t; });
+    const auto& a = *(it - 1);
+    const auto& b = *it;
+    return interpolate(a.pose, b.pose, static_cast<double>(t - a.t) / static_cast<double>(b.t - a.t));
+  }
+
+ private:
+  const Trajectory& trajectory_;
+  Timestamp t_ref_;
+  SE3 T_ref_W_;
+};
+
 static_assert(CameraMotion<ConstantVelocityMotion>);
+static_assert(CameraMotion<TrajectoryMotion>);
 static_assert(CameraMotion<ImuCameraMotion>);
 
 }  // namespace efio::events
