@@ -26,7 +26,7 @@ TEST_CASE("fixed-count window: the N events before t_k, or all when fewer", "[ev
   CHECK(w.select(EventBuffer(10), 0).empty());
 }
 
-TEST_CASE("fixed-duration window: the events of (t_k - span, t_k]", "[events]") {
+TEST_CASE("fixed-duration window: the events of the span up to and including t_k", "[events]") {
   const EventBuffer b = bufferWithRate(100'000, 1.0);
   const efio::events::FixedDurationWindow w({efio::milliseconds(30)});
   const auto s = w.select(b, efio::milliseconds(500));

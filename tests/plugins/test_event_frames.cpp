@@ -62,7 +62,7 @@ Scenario& scenario(const std::string& scene) {
 
 }  // namespace
 
-TEST_CASE("compensated frames are much sharper than plain accumulation, and the true motion beats a wrong one", "[events][sim]") {
+TEST_CASE("compensated frames are sharper than plain ones and than with a wrong motion", "[events][sim]") {
   for (const char* name : {"poster", "boxes"}) {
     Scenario& s = scenario(name);
     // 40 ms of events: long enough for the motion to blur plain accumulation (the

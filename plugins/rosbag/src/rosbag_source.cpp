@@ -187,8 +187,9 @@ RosbagSource::RosbagSource(const fs::path& path, RosbagOptions options) : impl_(
       for (const std::string& topic : {t.events, t.image}) {
         if (!types.count(topic)) continue;
         ::rosbag::View first(s.bag, ::rosbag::TopicQuery(topic));
-        if (first.begin() == first.end()) continue;
-        const auto& m = *first.begin();
+        const auto it = first.begin();  // the iterator owns the message instance
+        if (it == first.end()) continue;
+        const ::rosbag::MessageInstance& m = *it;
         std::vector<std::uint8_t> bytes(m.size());
         ros::serialization::OStream stream(bytes.data(), static_cast<std::uint32_t>(bytes.size()));
         m.write(stream);
