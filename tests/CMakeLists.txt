@@ -25,7 +25,8 @@ efio_target_warnings(efio_unit_tests)
 catch_discover_tests(efio_unit_tests PROPERTIES LABELS unit)
 
 # Plugin tests: each plugin against fixtures the tests write themselves.
-add_executable(efio_plugin_tests plugins/test_ecd.cpp plugins/test_sim.cpp plugins/test_event_frames.cpp)
+add_executable(efio_plugin_tests plugins/test_ecd.cpp plugins/test_sim.cpp plugins/test_event_frames.cpp
+  plugins/test_frontend.cpp)
 target_link_libraries(efio_plugin_tests PRIVATE efio::ecd efio::sim efio_catch_main)
 target_compile_definitions(efio_plugin_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 efio_target_warnings(efio_plugin_tests)

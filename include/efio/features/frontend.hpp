@@ -1,0 +1,267 @@
+#pragma once
+// The per-sensor frontend (paper section III-A, "Feature Tracking"): features are detected,
+// tracked frame to frame with an IMU-predicted initial guess, filtered by 2-point RANSAC
+// with the known rotation, and triangulated from their track once the parallax allows:
+// a *candidate* then becomes *persistent*, with a 3D landmark. The same code runs on
+// standard frames (sensor 1) and on motion-compensated event frames (sensor 0).
+#include <algorithm>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <set>
+#include <optional>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "efio/camera/camera.hpp"
+#include "efio/core/se3.hpp"
+#include "efio/features/detector.hpp"
+#include "efio/features/tracker.hpp"
+#include "efio/geometry/ransac.hpp"
+#include "efio/geometry/triangulation.hpp"
+
+namespace efio::features {
+
+struct Observation {
+  std::size_t frame;
+  Eigen::Vector2f px;
+};
+
+struct Track {
+  std::uint64_t id = 0;
+  Eigen::Vector2f px = Eigen::Vector2f::Zero();  ///< in the latest frame
+  std::vector<Observation> history;              ///< oldest first, bounded
+  bool persistent = false;
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero(); ///< the landmark, when persistent
+  std::size_t anchor_frame = 0;                  ///< the frame its patch is tracked from
+  Eigen::Vector2f anchor_px = Eigen::Vector2f::Zero();
+};
+
+struct FrontendParams {
+  std::size_t min_tracked = 80;    ///< detect again below this many tracks
+  /// Each feature is tracked from the image where it was detected (its anchor), warped by
+  /// the rotation since then, so the patches the tracker compares differ only by the
+  /// parallax of the translation: no frame-to-frame drift, and no bias from patches that
+  /// rotate or change scale across the strong lens distortion.
+  std::size_t max_anchor_age = 30;  ///< frames; then the feature is re-anchored
+  std::size_t max_history = 40;    ///< observations kept per track
+  double max_reprojection = 3.0;   ///< px; a persistent track further off its landmark is dropped
+  geometry::TriangulationParams triangulation;
+  geometry::RansacParams ransac;
+};
+
+struct FrontendStats {
+  std::size_t tracked = 0, lost = 0, rejected = 0, detected = 0, triangulated = 0, dropped = 0;
+};
+
+template <Detector D, Tracker T>
+class Frontend {
+ public:
+  Frontend(const camera::Camera& camera, D detector = {}, T tracker = {}, FrontendParams params = {}, std::uint64_t id_base = 0)
+      : camera_(camera), detector_(std::move(detector)), tracker_(std::move(tracker)), p_(params), next_id_(id_base) {}
+
+  /// Processes frame `frame` (8-bit image) taken at the camera pose T_W_C (the best
+  /// estimate available: IMU prediction, later the backend's).
+  const FrontendStats& process(std::size_t frame, const cv::Mat& image, const SE3& T_W_C) {
+    stats_ = {};
+    poses_[frame] = T_W_C;
+    if (has_prev_ && !tracks_.empty()) trackFrom(frame, image, T_W_C);
+    triangulateCandidates();
+    images_[frame] = image.clone();
+    if (tracks_.size() < p_.min_tracked) detect(frame, image);
+    has_prev_ = true;
+    prev_frame_ = frame;
+    // Keep the images some track is anchored to, and the poses of the tracks' history.
+    std::set<std::size_t> anchors;
+    for (const auto& t : tracks_) anchors.insert(t.anchor_frame);
+    for (auto it = images_.begin(); it != images_.end();) it = anchors.count(it->first) ? std::next(it) : images_.erase(it);
+    while (poses_.size() > std::max(p_.max_history, p_.max_anchor_age) + 2) poses_.erase(poses_.begin());
+    return stats_;
+  }
+
+  /// A refined pose (from the backend) for a frame still in the tracks' history.
+  void setPose(std::size_t frame, const SE3& T_W_C) {
+    if (poses_.count(frame)) poses_[frame] = T_W_C;
+  }
+
+  const std::vector<Track>& tracks() const { return tracks_; }
+  const camera::Camera& camera() const { return camera_; }
+  const FrontendStats& stats() const { return stats_; }
+
+ private:
+  void trackFrom(std::size_t frame, const cv::Mat& image, const SE3& T_W_C) {
+    const SE3 T_C_W = T_W_C.inverse();
+    const SO3 R_curr_prev = T_C_W.so3() * poses_.at(prev_frame_).so3();
+    const std::size_t n = tracks_.size();
+    std::vector<Eigen::Vector2f> from(n), to(n);
+    std::vector<bool> ok(n, false);
+    // One tracking pass per anchor frame.
+    std::map<std::size_t, std::vector<std::size_t>> by_anchor;
+    for (std::size_t i = 0; i < n; ++i) by_anchor[tracks_[i].anchor_frame].push_back(i);
+    for (const auto& [anchor, members] : by_anchor) {
+      const auto pose = poses_.find(anchor);
+      const auto img = images_.find(anchor);
+      if (pose == poses_.end() || img == images_.end()) continue;  // lost its anchor: dropped
+      const SO3 R_curr_anchor = T_C_W.so3() * pose->second.so3();
+      const cv::Mat& reference = warpByRotation(img->second, R_curr_anchor.inverse());
+      std::vector<Eigen::Vector2f> f, g;
+      std::vector<std::size_t> idx;
+      for (std::size_t i : members) {
+        const Track& t = tracks_[i];
+        const auto in_warped = camera_.project(R_curr_anchor * camera_.backProject(t.anchor_px.cast<double>()));
+        if (!in_warped || !camera_.isInside(*in_warped, 1.0)) continue;
+        // The initial guess: the landmark's projection when known, else the last position
+        // rotated into this frame.
+        std::optional<Eigen::Vector2d> guess;
+        if (t.persistent) guess = camera_.project(T_C_W * t.p_W);
+        if (!guess) guess = camera_.project(R_curr_prev * camera_.backProject(t.px.cast<double>()));
+        f.push_back(in_warped->cast<float>());
+        g.push_back(guess && camera_.isInside(*guess) ? Eigen::Vector2f(guess->template cast<float>()) : f.back());
+        idx.push_back(i);
+      }
+      std::vector<bool> good;
+      tracker_.track(reference, image, f, g, good);
+      for (std::size_t k = 0; k < idx.size(); ++k) {
+        to[idx[k]] = g[k];
+        ok[idx[k]] = good[k];
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i) from[i] = tracks_[i].px;  // RANSAC: previous and current positions
+    // RANSAC on the tracked ones with the known rotation.
+    std::vector<Eigen::Vector3d> f1, f2;
+    std::vector<std::size_t> index;
+    for (std::size_t i = 0; i < tracks_.size(); ++i) {
+      if (!ok[i]) continue;
+      f1.push_back(camera_.backProject(from[i].cast<double>()));
+      f2.push_back(camera_.backProject(to[i].cast<double>()));
+      index.push_back(i);
+    }
+    std::vector<bool> inlier;
+    geometry::translationRansac(R_curr_prev, f1, f2, inlier, p_.ransac);
+    for (std::size_t k = 0; k < index.size(); ++k)
+      if (!inlier[k]) {
+        ok[index[k]] = false;
+        ++stats_.rejected;
+      }
+    std::vector<Track> kept;
+    kept.reserve(tracks_.size());
+    for (std::size_t i = 0; i < tracks_.size(); ++i) {
+      if (!ok[i]) {
+        ++stats_.lost;
+        continue;
+      }
+      Track& t = tracks_[i];
+      t.px = to[i];
+      t.history.push_back({frame, to[i]});
+      if (frame - t.anchor_frame >= p_.max_anchor_age) {
+        t.anchor_frame = frame;
+        t.anchor_px = to[i];
+      }
+      if (t.history.size() > p_.max_history) t.history.erase(t.history.begin());
+      if (t.persistent) {  // keep persistent tracks consistent with their landmark
+        const auto px = camera_.project(T_C_W * t.p_W);
+        if (!px || (*px - to[i].cast<double>()).norm() > p_.max_reprojection) {
+          ++stats_.dropped;
+          continue;
+        }
+      }
+      kept.push_back(std::move(t));
+    }
+    tracks_ = std::move(kept);
+    stats_.tracked = tracks_.size();
+  }
+
+  // An earlier image as the current camera would see it after the rotation alone
+  // (R_prev_curr: current to earlier camera): each pixel's bearing rotated into the earlier
+  // camera and projected there.
+  const cv::Mat& warpByRotation(const cv::Mat& source, const SO3& R_prev_curr) {
+    if (bearings_.empty()) {
+      bearings_.reserve(static_cast<std::size_t>(camera_.width()) * static_cast<std::size_t>(camera_.height()));
+      for (int v = 0; v < camera_.height(); ++v)
+        for (int u = 0; u < camera_.width(); ++u) bearings_.push_back(camera_.backProject(Eigen::Vector2d(u, v)));
+      map_x_.create(camera_.height(), camera_.width(), CV_32F);
+      map_y_.create(camera_.height(), camera_.width(), CV_32F);
+    }
+    const Eigen::Matrix3d R = R_prev_curr.matrix();
+    std::size_t i = 0;
+    for (int v = 0; v < camera_.height(); ++v) {
+      float* mx = map_x_.ptr<float>(v);
+      float* my = map_y_.ptr<float>(v);
+      for (int u = 0; u < camera_.width(); ++u, ++i) {
+        const auto px = camera_.project(R * bearings_[i]);
+        mx[u] = px ? static_cast<float>(px->x()) : -1.0f;
+        my[u] = px ? static_cast<float>(px->y()) : -1.0f;
+      }
+    }
+    cv::remap(source, warped_, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    return warped_;
+  }
+
+  void triangulateCandidates() {
+    std::vector<geometry::RayObservation> rays;
+    for (Track& t : tracks_) {
+      if (t.persistent || t.history.size() < 3) continue;
+      rays.clear();
+      for (const auto& o : t.history) {
+        const auto pose = poses_.find(o.frame);
+        if (pose != poses_.end()) rays.push_back({pose->second, camera_.backProject(o.px.cast<double>())});
+      }
+      const auto tri = geometry::triangulate(rays, p_.triangulation);
+      if (!tri.ok()) continue;
+      t.persistent = true;
+      t.p_W = tri.p_W;
+      ++stats_.triangulated;
+    }
+  }
+
+  void detect(std::size_t frame, const cv::Mat& image) {
+    std::vector<Eigen::Vector2f> tracked, fresh;
+    for (const auto& t : tracks_) tracked.push_back(t.px);
+    detector_.detect(image, tracked, fresh);
+    for (const auto& px : fresh) {
+      Track t;
+      t.id = next_id_++;
+      t.px = px;
+      t.anchor_frame = frame;
+      t.anchor_px = px;
+      t.history.push_back({frame, px});
+      tracks_.push_back(std::move(t));
+    }
+    stats_.detected = fresh.size();
+  }
+
+  camera::Camera camera_;
+  D detector_;
+  T tracker_;
+  FrontendParams p_;
+  std::uint64_t next_id_;
+  std::vector<Track> tracks_;
+  std::map<std::size_t, SE3> poses_;
+  std::map<std::size_t, cv::Mat> images_;  // the anchor images
+  bool has_prev_ = false;
+  std::size_t prev_frame_ = 0;
+  std::vector<Eigen::Vector3d> bearings_;  // per pixel, for the rotation pre-warp
+  cv::Mat map_x_, map_y_, warped_;
+  FrontendStats stats_;
+};
+
+/// Keyframe selection (as the original): a new keyframe when the share of the last
+/// keyframe's features still tracked falls below a fraction, or when their median parallax
+/// exceeds a threshold.
+struct KeyframeSelector {
+  struct Params {
+    double min_tracked_fraction = 0.6;
+    double min_median_parallax = 15.0;  ///< px
+  };
+  Params params;
+
+  bool isKeyframe(std::size_t tracked_since_keyframe, std::size_t at_keyframe, double median_parallax_px) const {
+    if (at_keyframe == 0) return true;
+    return static_cast<double>(tracked_since_keyframe) < params.min_tracked_fraction * static_cast<double>(at_keyframe) ||
+           median_parallax_px > params.min_median_parallax;
+  }
+};
+
+}  // namespace efio::features

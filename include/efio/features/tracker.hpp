@@ -1,0 +1,73 @@
+#pragma once
+// Feature tracking between consecutive images: pyramidal Lucas-Kanade (paper: 2 levels,
+// 24×24 patch) from a predicted position, with a forward-backward consistency check and
+// rejection of tracks that leave the image. A Tracker policy satisfies the concept below.
+#include <concepts>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/video/tracking.hpp>
+
+namespace efio::features {
+
+template <class T>
+concept Tracker = requires(T t, const cv::Mat& prev, const cv::Mat& next, std::span<const Eigen::Vector2f> from,
+                           std::vector<Eigen::Vector2f>& to, std::vector<bool>& ok) {
+  typename T::Params;
+  t.track(prev, next, from, to, ok);
+};
+
+class PyramidalKlt {
+ public:
+  struct Params {
+    int levels = 2;                 ///< pyramid levels (OpenCV maxLevel = levels − 1)
+    int patch = 24;                 ///< px, window side
+    int iterations = 30;
+    double epsilon = 0.01;
+    double max_forward_backward = 1.0;  ///< px, tracking back must land this close to the start
+    int border = 4;                 ///< px; tracks closer to the border are dropped
+  };
+  PyramidalKlt() = default;
+  explicit PyramidalKlt(Params p) : p_(p) {}
+  const Params& params() const { return p_; }
+
+  /// Tracks `from` (in prev) into next. `to` holds the predicted positions on input (or is
+  /// empty: no prediction) and the tracked ones on output; `ok` says which survived.
+  void track(const cv::Mat& prev, const cv::Mat& next, std::span<const Eigen::Vector2f> from, std::vector<Eigen::Vector2f>& to,
+             std::vector<bool>& ok) const {
+    const std::size_t n = from.size();
+    ok.assign(n, false);
+    if (n == 0 || prev.empty() || next.empty()) {
+      to.assign(n, Eigen::Vector2f::Zero());
+      return;
+    }
+    std::vector<cv::Point2f> p0(n), p1(n), back(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      p0[i] = {from[i].x(), from[i].y()};
+      p1[i] = to.size() == n ? cv::Point2f(to[i].x(), to[i].y()) : p0[i];
+    }
+    std::vector<unsigned char> st1, st2;
+    std::vector<float> err;
+    const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, p_.iterations, p_.epsilon);
+    const cv::Size win(p_.patch, p_.patch);
+    cv::calcOpticalFlowPyrLK(prev, next, p0, p1, st1, err, win, p_.levels - 1, term, cv::OPTFLOW_USE_INITIAL_FLOW);
+    back = p0;
+    cv::calcOpticalFlowPyrLK(next, prev, p1, back, st2, err, win, p_.levels - 1, term, cv::OPTFLOW_USE_INITIAL_FLOW);
+    to.resize(n);
+    const float b = static_cast<float>(p_.border);
+    for (std::size_t i = 0; i < n; ++i) {
+      to[i] = Eigen::Vector2f(p1[i].x, p1[i].y);
+      const bool inside = p1[i].x >= b && p1[i].y >= b && p1[i].x < next.cols - b && p1[i].y < next.rows - b;
+      const float fb = std::hypot(back[i].x - p0[i].x, back[i].y - p0[i].y);
+      ok[i] = st1[i] && st2[i] && inside && fb <= p_.max_forward_backward;
+    }
+  }
+
+ private:
+  Params p_;
+};
+
+static_assert(Tracker<PyramidalKlt>);
+
+}  // namespace efio::features
