@@ -18,6 +18,7 @@ add_executable(efio_unit_tests
   imu/test_preintegration.cpp
   imu/test_propagation.cpp
   imu/test_static_init.cpp
+  backend/test_factors.cpp
   test_umbrella.cpp)
 target_link_libraries(efio_unit_tests PRIVATE efio::core efio_catch_main)
 target_compile_definitions(efio_unit_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -25,7 +25,12 @@ inline std::string toString(DistortionType type) {
   return "unknown";
 }
 
-/// Distortion coefficients. RadTan: {k1, k2, p1, p2, k3}; Equidistant: {k1, k2, k3, k4, 0}.
+struct Distortion;
+
+/// The distortion of a normalised point, for any scalar type (double, ceres::Jet).
+template <class T>
+void distortPoint(const Distortion& d, const T& x, const T& y, T& xd, T& yd);
+
 struct Distortion {
   DistortionType type = DistortionType::None;
   std::array<double, 5> k{};
@@ -49,6 +54,8 @@ struct Distortion {
     const double x = p.x(), y = p.y();
     const double xx = x * x, yy = y * y, xy = x * y, r2 = xx + yy;
     const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    Eigen::Vector2d out;
+    distortPoint(*this, x, y, out.x(), out.y());
     if (J) {
       const double dradial_dr2 = k1 + r2 * (2.0 * k2 + 3.0 * r2 * k3);
       (*J)(0, 0) = radial + 2.0 * xx * dradial_dr2 + 2.0 * p1 * y + 6.0 * p2 * x;
@@ -56,8 +63,7 @@ struct Distortion {
       (*J)(1, 0) = 2.0 * xy * dradial_dr2 + 2.0 * p1 * x + 2.0 * p2 * y;
       (*J)(1, 1) = radial + 2.0 * yy * dradial_dr2 + 6.0 * p1 * y + 2.0 * p2 * x;
     }
-    return {x * radial + 2.0 * p1 * xy + p2 * (r2 + 2.0 * xx),
-            y * radial + p1 * (r2 + 2.0 * yy) + 2.0 * p2 * xy};
+    return out;
   }
 
   Eigen::Vector2d applyEquidistant(const Eigen::Vector2d& p, Eigen::Matrix2d* J) const {
@@ -71,6 +77,8 @@ struct Distortion {
     const double poly = 1.0 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3])));
     const double theta_d = theta * poly;
     const double s = theta_d / r;
+    Eigen::Vector2d out;
+    distortPoint(*this, p.x(), p.y(), out.x(), out.y());
     if (J) {
       const double dpoly_dtheta = theta * (2.0 * k[0] + t2 * (4.0 * k[1] + t2 * (6.0 * k[2] + t2 * 8.0 * k[3])));
       const double dthetad_dr = (poly + theta * dpoly_dtheta) / (1.0 + r * r);
@@ -78,9 +86,42 @@ struct Distortion {
       const Eigen::Vector2d dr_dp = p / r;
       *J = s * Eigen::Matrix2d::Identity() + ds_dr * p * dr_dp.transpose();
     }
-    return s * p;
+    return out;
   }
 };
+
+template <class T>
+void distortPoint(const Distortion& d, const T& x, const T& y, T& xd, T& yd) {
+  using std::atan;
+  using std::sqrt;
+  const auto& k = d.k;
+  switch (d.type) {
+    case DistortionType::RadTan: {
+      const T xx = x * x, yy = y * y, xy = x * y, r2 = xx + yy;
+      const T radial = 1.0 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+      xd = x * radial + 2.0 * k[2] * xy + k[3] * (r2 + 2.0 * xx);
+      yd = y * radial + k[2] * (r2 + 2.0 * yy) + 2.0 * k[3] * xy;
+      return;
+    }
+    case DistortionType::Equidistant: {
+      const T r2 = x * x + y * y;
+      if (r2 < T(1e-18)) {  // θd/r -> 1 at the centre
+        xd = x;
+        yd = y;
+        return;
+      }
+      const T r = sqrt(r2);
+      const T theta = atan(r), t2 = theta * theta;
+      const T s = theta * (1.0 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3])))) / r;
+      xd = s * x;
+      yd = s * y;
+      return;
+    }
+    case DistortionType::None: break;
+  }
+  xd = x;
+  yd = y;
+}
 
 /// A calibrated camera: image size, pinhole intrinsics and a distortion model.
 class Camera {
