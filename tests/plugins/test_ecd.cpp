@@ -8,44 +8,15 @@
 #include "efio/plugins/ecd/ecd_writer.hpp"
 #include "efio/plugins/ecd/line_parsers.hpp"
 #include "../test_helpers.hpp"
+#include "fixtures.hpp"
 
 using efio::Batch;
+using efio::test::readAll;
+using efio::test::smallSequence;
 using efio::ecd::EcdSource;
 namespace fs = std::filesystem;
 
 namespace {
-
-Batch smallSequence() {
-  Batch b;
-  for (int i = 0; i < 5000; ++i)
-    b.events.push_back({1'000'000'000 + i * 20'001LL, static_cast<std::uint16_t>((i * 7) % 240),
-                        static_cast<std::uint16_t>((i * 13) % 180), i % 3 == 0});
-  for (int i = 0; i <= 100; ++i)
-    b.imu.push_back({1'000'000'000 + i * 1'000'000LL, Eigen::Vector3d(0.1 * i, -9.81, 1.0 / 3.0),
-                     Eigen::Vector3d(1e-3 * i, 0.25, -0.125)});
-  for (int i = 0; i < 3; ++i) {
-    efio::Frame f;
-    f.t = 1'010'000'000 + i * 41'666'667LL;
-    f.image = cv::Mat(180, 240, CV_8UC1);
-    cv::randu(f.image, 0, 255);
-    b.frames.push_back(f);
-  }
-  for (int i = 0; i < 20; ++i)
-    b.ground_truth.push_back({1'000'000'000 + i * 5'000'000LL,
-                              efio::SE3(efio::SO3::exp(Eigen::Vector3d(0.01 * i, 0.2, -0.1)), Eigen::Vector3d(i, 2, 3))});
-  return b;
-}
-
-Batch readAll(EcdSource& source) {
-  Batch all;
-  while (auto b = source.next()) {
-    all.events.insert(all.events.end(), b->events.begin(), b->events.end());
-    all.imu.insert(all.imu.end(), b->imu.begin(), b->imu.end());
-    all.frames.insert(all.frames.end(), b->frames.begin(), b->frames.end());
-    all.ground_truth.insert(all.ground_truth.end(), b->ground_truth.begin(), b->ground_truth.end());
-  }
-  return all;
-}
 
 fs::path writeSequence(const std::string& name, const Batch& b) {
   const auto dir = efio::test::scratchDir(name);

@@ -7,24 +7,14 @@
 #include "efio/events/event_frame.hpp"
 #include "efio/events/window.hpp"
 #include "efio/plugins/sim/simulator.hpp"
+#include "fixtures.hpp"
 
 using efio::events::EventFrameRenderer;
 using efio::events::sharpness;
 
 namespace {
 
-// The true camera motion of the simulator: T_{C(t_ref)}_{C(t)}.
-struct TrueMotion {
-  const efio::sim::SimSource* sim;
-  efio::Timestamp t_ref;
-  bool reversed = false;  // a wrong motion: the same speed in the opposite direction
-  efio::Timestamp reference() const { return t_ref; }
-  efio::SE3 relative(efio::Timestamp t) const {
-    const efio::SE3 T = sim->cameraPose(t_ref).inverse() * sim->cameraPose(t);
-    return reversed ? T.inverse() : T;
-  }
-};
-static_assert(efio::events::CameraMotion<TrueMotion>);
+using TrueMotion = efio::test::SimMotion;
 
 struct Scenario {
   std::unique_ptr<efio::sim::SimSource> sim;

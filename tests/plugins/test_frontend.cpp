@@ -14,6 +14,7 @@
 #include "efio/features/frontend.hpp"
 #include "efio/plugins/sim/simulator.hpp"
 #include "../test_helpers.hpp"
+#include "fixtures.hpp"
 
 using efio::features::FastGridDetector;
 using efio::features::Frontend;
@@ -21,12 +22,7 @@ using efio::features::PyramidalKlt;
 
 namespace {
 
-struct TrueMotion {
-  const efio::sim::SimSource* sim;
-  efio::Timestamp t_ref;
-  efio::Timestamp reference() const { return t_ref; }
-  efio::SE3 relative(efio::Timestamp t) const { return sim->cameraPose(t_ref).inverse() * sim->cameraPose(t); }
-};
+using TrueMotion = efio::test::SimMotion;
 
 struct Sequence {
   std::unique_ptr<efio::sim::SimSource> sim;

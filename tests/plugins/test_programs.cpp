@@ -18,8 +18,9 @@ struct Run {
   std::string output;  // stdout and stderr
 };
 
-Run inspect(const std::string& args) {
-  const std::string command = std::string(EFIO_INSPECT_BIN) + " " + args + " 2>&1";
+// Runs a program with arguments; its stdout and stderr together, and its exit status.
+Run run(const char* program, const std::string& args) {
+  const std::string command = std::string(program) + " " + args + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   REQUIRE(pipe);
   Run r{0, ""};
@@ -29,6 +30,8 @@ Run inspect(const std::string& args) {
   r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
 }
+Run inspect(const std::string& args) { return run(EFIO_INSPECT_BIN, args); }
+Run render(const std::string& args) { return run(EFIO_RENDER_BIN, args); }
 
 fs::path sequenceWithGap() {
   const auto dir = efio::test::scratchDir("inspect");
@@ -68,18 +71,6 @@ TEST_CASE("efio_inspect on bad input exits non-zero with one line naming file an
 }
 
 namespace {
-
-Run render(const std::string& args) {
-  const std::string command = std::string(EFIO_RENDER_BIN) + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  REQUIRE(pipe);
-  Run r{0, ""};
-  std::array<char, 4096> buf;
-  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), pipe)) r.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
 
 double ratioOf(const std::string& output) {
   const auto at = output.find("ratio ");
