@@ -1,4 +1,4 @@
-// efio_inspect as a user runs it: its output and exit status on good and bad input.
+// The command-line programs (efio_inspect, efio_render) as a user runs them: output and exit status.
 #include <catch2/catch.hpp>
 
 #include <array>
