@@ -31,29 +31,29 @@ inline std::string fileMagic(const std::filesystem::path& path, std::size_t n) {
   return magic;
 }
 
+// The options every source plugin shares, copied from the program's.
+template <class PluginOptions>
+PluginOptions pluginOptions(const DatasetOptions& o) {
+  PluginOptions p;
+  p.width = o.width;
+  p.height = o.height;
+  p.read_events = o.read_events;
+  p.read_frames = o.read_frames;
+  p.tolerate_disorder = o.tolerate_disorder;
+  return p;
+}
+
 inline std::unique_ptr<Source> openDataset(const std::filesystem::path& path, const DatasetOptions& o = {}) {
   namespace fs = std::filesystem;
   if (!fs::exists(path)) throw FileError(path.string(), "no such file or directory");
   if (fs::is_directory(path)) {
     if (!ecd::EcdSource::looksLikeEcdFolder(path))
       throw FileError(path.string(), "not a dataset: an ECD folder holds events.txt, imu.txt and images.txt");
-    ecd::EcdOptions e;
-    e.width = o.width;
-    e.height = o.height;
-    e.read_events = o.read_events;
-    e.read_frames = o.read_frames;
-    e.tolerate_disorder = o.tolerate_disorder;
-    return std::make_unique<ecd::EcdSource>(path, e);
+    return std::make_unique<ecd::EcdSource>(path, pluginOptions<ecd::EcdOptions>(o));
   }
   if (fileMagic(path, 13) == "#ROSBAG V2.0\n") {
 #ifdef EFIO_HAVE_ROSBAG
-    bag::RosbagOptions r;
-    r.width = o.width;
-    r.height = o.height;
-    r.read_events = o.read_events;
-    r.read_frames = o.read_frames;
-    r.tolerate_disorder = o.tolerate_disorder;
-    return std::make_unique<bag::RosbagSource>(path, r);
+    return std::make_unique<bag::RosbagSource>(path, pluginOptions<bag::RosbagOptions>(o));
 #else
     throw ConfigError(path.string() + ": a ROS bag, but efio was built without the rosbag plugin "
                       "(install librosbag-storage-dev and reconfigure)");

@@ -3,6 +3,7 @@
 #include <opencv2/core.hpp>
 
 #include "efio/core/source.hpp"
+#include "efio/events/depth.hpp"
 #include "efio/plugins/sim/simulator.hpp"
 
 namespace efio::test {
@@ -52,5 +53,19 @@ struct SimMotion {
     return reversed ? T.inverse() : T;
   }
 };
+
+/// Landmarks with their exact depth, sampled every 8 px from the depth map the simulator
+/// renders at time t (for depth sources in tests).
+inline std::vector<events::LandmarkInView> depthLandmarks(const sim::SimSource& sim, Timestamp t) {
+  const auto& cam = sim.renderer().camera();
+  const int w = cam.width(), h = cam.height();
+  std::vector<float> radiance(static_cast<std::size_t>(w * h)), depth(radiance.size());
+  sim.renderer().render(sim.cameraPose(t), 1.0, false, radiance.data(), depth.data());
+  std::vector<events::LandmarkInView> landmarks;
+  for (int v = 2; v < h; v += 8)
+    for (int u = 2; u < w; u += 8)
+      landmarks.push_back({{static_cast<float>(u), static_cast<float>(v)}, depth[static_cast<std::size_t>(v * w + u)]});
+  return landmarks;
+}
 
 }  // namespace efio::test

@@ -41,12 +41,7 @@ Scenario& scenario(const std::string& scene) {
   s.sim = std::make_unique<efio::sim::SimSource>(p);
   while (auto b = s.sim->next()) s.buffer.push(b->events);
   s.t_k = s.buffer.all().back().t;
-  std::vector<float> radiance(240 * 180), depth(240 * 180);
-  s.sim->renderer().render(s.sim->cameraPose(s.t_k), 1.0, false, radiance.data(), depth.data());
-  std::vector<efio::events::LandmarkInView> landmarks;
-  for (int v = 2; v < 180; v += 8)
-    for (int u = 2; u < 240; u += 8) landmarks.push_back({{static_cast<float>(u), static_cast<float>(v)}, depth[static_cast<std::size_t>(v * 240 + u)]});
-  s.depth.update(landmarks, 240, 180);
+  s.depth.update(efio::test::depthLandmarks(*s.sim, s.t_k), 240, 180);
   return s;
 }
 

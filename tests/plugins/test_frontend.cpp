@@ -143,14 +143,8 @@ TEST_CASE("frontend on motion-compensated event frames: sub-0.7 px tracks", "[fr
       s,
       [&](std::size_t k) {
         const efio::Timestamp t = s.frames[k].t;
-        std::vector<float> radiance(240 * 180), depth(240 * 180);
-        s.sim->renderer().render(s.sim->cameraPose(t), 1.0, false, radiance.data(), depth.data());
-        std::vector<efio::events::LandmarkInView> landmarks;
-        for (int v = 2; v < 180; v += 8)
-          for (int u = 2; u < 240; u += 8)
-            landmarks.push_back({{static_cast<float>(u), static_cast<float>(v)}, depth[static_cast<std::size_t>(v * 240 + u)]});
         efio::events::MedianLandmarkDepth median;
-        median.update(landmarks, 240, 180);
+        median.update(efio::test::depthLandmarks(*s.sim, t), 240, 180);
         cv::Mat frame, image;
         renderer.renderFast(window.select(s.events, t), TrueMotion{s.sim.get(), t}, median.inverseDepth(), frame);
         efio::events::toImage8(frame, image);
