@@ -18,7 +18,7 @@ add_executable(efio_unit_tests
   imu/test_preintegration.cpp
   imu/test_propagation.cpp
   imu/test_static_init.cpp
-  backend/test_factors.cpp
+  backend/test_factors.cpp backend/test_marginalization.cpp
   test_umbrella.cpp)
 target_link_libraries(efio_unit_tests PRIVATE efio::core efio_catch_main)
 target_compile_definitions(efio_unit_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -27,7 +27,7 @@ catch_discover_tests(efio_unit_tests PROPERTIES LABELS unit)
 
 # Plugin tests: each plugin against fixtures the tests write themselves.
 add_executable(efio_plugin_tests plugins/test_ecd.cpp plugins/test_sim.cpp plugins/test_event_frames.cpp
-  plugins/test_frontend.cpp)
+  plugins/test_frontend.cpp plugins/test_sliding_window.cpp)
 target_link_libraries(efio_plugin_tests PRIVATE efio::ecd efio::sim efio_catch_main)
 target_compile_definitions(efio_plugin_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 efio_target_warnings(efio_plugin_tests)

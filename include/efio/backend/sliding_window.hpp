@@ -1,0 +1,378 @@
+#pragma once
+// The sliding-window optimisation (paper section III-A, as OKVIS which the original builds
+// on): the last K frames with their full state (pose T_W_B, velocity, IMU biases) linked
+// by preintegrated IMU factors, plus M older keyframes that keep only their pose; landmarks
+// observed by either sensor with robust reprojection factors weighted per sensor; a strong
+// zero-velocity prior when the sensor is still (the paper's no-motion prior).
+//
+// Leaving the window: when a frame falls out of the last K, its speed and biases (and its
+// pose, unless it is a keyframe) are marginalised with the IMU factor to the next frame
+// into a linear prior (Schur complement, marginalization.hpp); the visual observations of
+// a dropped non-keyframe are dropped, as OKVIS does, so the prior stays small and dense
+// (15 + 6 M dimensions) and never touches landmarks. The oldest keyframe beyond M leaves
+// the same way. The gauge (the 4 unobservable directions of VIO: position and yaw) is held
+// by a prior on the first pose, which marginalisation carries forward.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <deque>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <vector>
+
+#include <ceres/loss_function.h>
+#include <ceres/problem.h>
+#include <ceres/solver.h>
+
+#include "efio/backend/factors.hpp"
+#include "efio/backend/marginalization.hpp"
+#include "efio/camera/rig.hpp"
+#include "efio/imu/propagation.hpp"
+
+namespace efio::backend {
+
+struct SlidingWindowParams {
+  std::size_t frames = 3;     ///< K: the most recent frames, with velocity and biases
+  std::size_t keyframes = 5;  ///< M: older keyframes kept (pose only)
+  std::array<double, 2> sigma_px = {1.0, 1.0};  ///< reprojection σ per sensor (0 events, 1 frames), px
+  double huber = 2.0;                  ///< robust loss threshold, in σ units
+  double reject = 6.0;                 ///< σ; observations further off after optimising are dropped
+  double zero_velocity_sigma = 1e-3;   ///< m/s, the no-motion prior
+  double gauge_sigma = 1e-4;           ///< the first pose's position (m) and yaw (rad)
+  std::size_t min_observations = 2;    ///< a landmark enters the problem when seen this often
+  /// Marginalise the landmarks of every frame that leaves (VINS-Mono-like, keeps all the
+  /// visual information as relative-pose constraints); otherwise only those of keyframes,
+  /// and a non-keyframe's observations are dropped (OKVIS-like).
+  bool marginalize_landmarks_of_every_frame = false;
+  int max_iterations = 6;
+  double max_solver_time = 0.2;        ///< s per optimisation
+  Eigen::Vector3d gravity = imu::gravityWorld();
+};
+
+class CeresSlidingWindow {
+ public:
+  using FrameId = std::size_t;
+  using LandmarkId = std::uint64_t;
+
+  CeresSlidingWindow(const camera::Rig& rig, SlidingWindowParams params = {}) : rig_(rig), p_(params) {
+    if (p_.frames < 2) throw ConfigError("backend: frames (K) must be at least 2");
+  }
+
+  /// Adds a frame with its initial state; `imu` is the preintegration from the previous
+  /// frame added (absent for the first). `still` adds the zero-velocity prior.
+  void addFrame(FrameId id, const imu::NavState& initial, std::optional<imu::Preintegration> imu, bool keyframe,
+                bool still = false) {
+    auto owned = std::make_unique<Frame>();
+    Frame& f = *owned;
+    f.id = id;
+    f.t = initial.t;
+    toBlock(initial.T_W_B, f.pose.data());
+    f.speed = {initial.v_W.x(), initial.v_W.y(), initial.v_W.z(), initial.bias.gyro.x(), initial.bias.gyro.y(),
+               initial.bias.gyro.z(), initial.bias.acc.x(), initial.bias.acc.y(), initial.bias.acc.z()};
+    f.keyframe = keyframe;
+    f.still = still;
+    f.gauge = frames_.empty() && !prior_;
+    f.gauge_pose = initial.T_W_B;
+    // The IMU links it to the frame before only if that one still has its speed block.
+    if (imu && !frames_.empty() && frames_.back()->inertial) f.imu = std::move(imu);
+    frames_.push_back(std::move(owned));
+    slide();
+  }
+
+  /// An observation of a landmark in a frame of the window by sensor 0 (events) or 1
+  /// (frames). Observations of frames not in the window are ignored.
+  void addObservation(FrameId frame, int sensor, LandmarkId landmark, const Eigen::Vector2d& px) {
+    if (!find(frame)) return;
+    const auto r = retired_.find(landmark);
+    if (r != retired_.end() && frame <= r->second) return;  // already inside the prior
+    observations_.push_back({frame, sensor, landmark, px});
+  }
+  /// The initial position of a landmark (e.g. from the frontend's triangulation); a
+  /// landmark the window already estimates keeps its estimate.
+  void setLandmark(LandmarkId id, const Eigen::Vector3d& p_W) {
+    if (!landmarks_.count(id) && p_W.allFinite()) landmarks_[id] = {p_W.x(), p_W.y(), p_W.z()};
+  }
+  bool hasLandmark(LandmarkId id) const { return landmarks_.count(id) > 0; }
+
+  /// Optimises the window; returns Ceres' summary. Reprojection residuals above
+  /// `params.reject` σ after the optimisation remove the observation (an outlier the Huber loss only
+  /// down-weighted).
+  ceres::Solver::Summary optimize() {
+    ceres::Problem::Options po;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    std::vector<std::unique_ptr<ceres::CostFunction>> costs;
+    for (auto& f : frames_) {
+      problem.AddParameterBlock(f->pose.data(), 7, &pose_manifold_);
+      if (f->inertial) problem.AddParameterBlock(f->speed.data(), 9);
+    }
+    for (auto& factor : inertialFactors()) {
+      costs.emplace_back(const_cast<ceres::CostFunction*>(factor.cost));
+      problem.AddResidualBlock(costs.back().get(), nullptr, factor.blocks);
+    }
+    if (prior_) problem.AddResidualBlock(prior_.get(), nullptr, prior_->blocks());
+    ceres::HuberLoss huber(p_.huber);
+    const std::map<LandmarkId, std::size_t> seen = observationCounts();
+    std::vector<std::pair<std::size_t, ceres::ResidualBlockId>> visual;
+    for (std::size_t i = 0; i < observations_.size(); ++i) {
+      const Obs& o = observations_[i];
+      const auto l = landmarks_.find(o.landmark);
+      if (l == landmarks_.end() || seen.at(o.landmark) < p_.min_observations) continue;
+      costs.emplace_back(reprojection(o));
+      visual.emplace_back(i, problem.AddResidualBlock(costs.back().get(), &huber, find(o.frame)->pose.data(), l->second.data()));
+    }
+    ceres::Solver::Options options;
+    options.max_num_iterations = p_.max_iterations;
+    options.max_solver_time_in_seconds = p_.max_solver_time;
+    options.linear_solver_type = ceres::DENSE_SCHUR;
+    options.num_threads = 1;  // deterministic
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &problem, &summary);
+    // Outliers: observations still far off after the optimisation.
+    std::vector<bool> outlier(observations_.size(), false);
+    for (const auto& [i, id] : visual) {
+      double cost = 0;
+      problem.EvaluateResidualBlock(id, false, &cost, nullptr, nullptr);
+      outlier[i] = 2.0 * cost > p_.reject * p_.reject;
+    }
+    std::size_t k = 0;
+    std::erase_if(observations_, [&](const Obs&) { return outlier[k++]; });
+    return summary;
+  }
+
+  std::optional<imu::NavState> state(FrameId id) const {
+    const Frame* f = find(id);
+    if (!f) return std::nullopt;
+    imu::NavState s;
+    s.t = f->t;
+    s.T_W_B = fromBlock(f->pose.data());
+    s.v_W = Eigen::Vector3d(f->speed[0], f->speed[1], f->speed[2]);
+    s.bias.gyro = Eigen::Vector3d(f->speed[3], f->speed[4], f->speed[5]);
+    s.bias.acc = Eigen::Vector3d(f->speed[6], f->speed[7], f->speed[8]);
+    return s;
+  }
+  std::optional<Eigen::Vector3d> landmark(LandmarkId id) const {
+    const auto l = landmarks_.find(id);
+    if (l == landmarks_.end()) return std::nullopt;
+    return Eigen::Vector3d(l->second[0], l->second[1], l->second[2]);
+  }
+  /// The landmarks the optimisation estimates (seen often enough), with their positions.
+  std::vector<std::pair<LandmarkId, Eigen::Vector3d>> landmarks() const {
+    std::vector<std::pair<LandmarkId, Eigen::Vector3d>> out;
+    const auto seen = observationCounts();
+    for (const auto& [id, l] : landmarks_) {
+      const auto s = seen.find(id);
+      if (s != seen.end() && s->second >= p_.min_observations) out.emplace_back(id, Eigen::Vector3d(l[0], l[1], l[2]));
+    }
+    return out;
+  }
+  std::vector<FrameId> frameIds() const {
+    std::vector<FrameId> ids;
+    for (const auto& f : frames_) ids.push_back(f->id);
+    return ids;
+  }
+  std::size_t landmarkCount() const { return landmarks_.size(); }
+  std::size_t observationCount() const { return observations_.size(); }
+  std::size_t priorSize() const { return prior_ ? static_cast<std::size_t>(prior_->num_residuals()) : 0; }
+
+ private:
+  struct Frame {
+    FrameId id = 0;
+    Timestamp t = 0;
+    std::array<double, 7> pose{};
+    std::array<double, 9> speed{};
+    std::optional<imu::Preintegration> imu;  // from the frame before it in the window
+    bool inertial = true;  // among the last K: has its speed block
+    bool keyframe = false, still = false;
+    bool gauge = false;  // the first frame: its position and yaw are held at gauge_pose
+    SE3 gauge_pose;
+  };
+  struct Obs {
+    FrameId frame;
+    int sensor;
+    LandmarkId landmark;
+    Eigen::Vector2d px;
+  };
+
+  // The velocity of a still frame is zero: 3 residuals v / σ.
+  struct ZeroVelocity {
+    double inv_sigma;
+    template <class T>
+    bool operator()(const T* speed, T* r) const {
+      for (int k = 0; k < 3; ++k) r[k] = speed[k] * T(inv_sigma);
+      return true;
+    }
+  };
+  // The gauge: the first pose's position and yaw, (t − t0, yaw(q0⁻¹ q)) / σ, with the yaw
+  // the z component of the rotation vector (W has z up).
+  struct GaugePrior {
+    Eigen::Quaterniond q0;
+    Eigen::Vector3d t0;
+    double inv_sigma;
+    template <class T>
+    bool operator()(const T* pose, T* r) const {
+      const Eigen::Map<const Eigen::Quaternion<T>> q(pose);
+      const Eigen::Matrix<T, 3, 1> w = detail::logQuaternion<T>(q * q0.cast<T>().conjugate());
+      for (int k = 0; k < 3; ++k) r[k] = (pose[4 + k] - T(t0[k])) * T(inv_sigma);
+      r[3] = w[2] * T(inv_sigma);
+      return true;
+    }
+  };
+
+  ceres::CostFunction* reprojection(const Obs& o) const {
+    const auto& cam = rig_.camera(static_cast<std::size_t>(o.sensor));
+    return ReprojectionFactor::create(cam.camera, cam.T_B_C, o.px, p_.sigma_px[static_cast<std::size_t>(o.sensor)]);
+  }
+
+  std::map<LandmarkId, std::size_t> observationCounts() const {
+    std::map<LandmarkId, std::size_t> n;
+    for (const auto& o : observations_) ++n[o.landmark];
+    return n;
+  }
+
+  Frame* find(FrameId id) {
+    for (auto& f : frames_)
+      if (f->id == id) return f.get();
+    return nullptr;
+  }
+  const Frame* find(FrameId id) const {
+    for (const auto& f : frames_)
+      if (f->id == id) return f.get();
+    return nullptr;
+  }
+
+  // The IMU factors, zero-velocity priors and gauge prior of the window (or only those
+  // touching frame `only`), with the blocks they touch (the cost functions are new: the
+  // caller owns them).
+  std::vector<LinearizedFactor> inertialFactors(const Frame* only = nullptr) {
+    std::vector<LinearizedFactor> out;
+    for (std::size_t k = 0; k < frames_.size(); ++k) {
+      Frame& b = *frames_[k];
+      if (k > 0 && b.imu && (!only || only == frames_[k - 1].get() || only == &b)) {
+        Frame& a = *frames_[k - 1];
+        out.push_back({ImuFactor::create(*b.imu, rig_.imu, p_.gravity), {a.pose.data(), a.speed.data(), b.pose.data(), b.speed.data()}});
+      }
+      if (only && only != &b) continue;
+      if (b.still && b.inertial)
+        out.push_back({new ceres::AutoDiffCostFunction<ZeroVelocity, 3, 9>(new ZeroVelocity{1.0 / p_.zero_velocity_sigma}),
+                       {b.speed.data()}});
+      if (b.gauge) {
+        const SE3& T = b.gauge_pose;
+        out.push_back({new ceres::AutoDiffCostFunction<GaugePrior, 4, 7>(
+                           new GaugePrior{T.quaternion(), T.translation(), 1.0 / p_.gauge_sigma}),
+                       {b.pose.data()}});
+      }
+    }
+    return out;
+  }
+
+  // Keeps the last K frames with their speed, then at most M keyframes before them.
+  void slide() {
+    while (true) {
+      std::size_t inertial = 0;
+      for (const auto& f : frames_) inertial += f->inertial;
+      if (inertial <= p_.frames) break;
+      const auto oldest = std::find_if(frames_.begin(), frames_.end(), [](const auto& f) { return f->inertial; });
+      Frame* f = oldest->get();
+      std::vector<LinearizedFactor> factors = inertialFactors(f);
+      std::set<double*> drop = {f->speed.data()};
+      const bool leaves = !f->keyframe;
+      if (leaves) drop.insert(f->pose.data());
+      std::set<LandmarkId> with;
+      if (leaves && p_.marginalize_landmarks_of_every_frame) with = landmarksSeenBy(f->id);
+      marginalize(std::move(factors), drop, with);
+      const auto next = std::next(oldest);
+      if (next != frames_.end()) (*next)->imu.reset();  // now inside the prior
+      f->inertial = f->still = f->gauge = false;
+      if (leaves) remove(std::find_if(frames_.begin(), frames_.end(), [f](const auto& x) { return x.get() == f; }));
+    }
+    while (true) {
+      std::size_t keyframes = 0;
+      for (const auto& f : frames_) keyframes += !f->inertial;
+      if (keyframes <= p_.keyframes) break;
+      marginalize({}, {frames_.front()->pose.data()}, landmarksSeenBy(frames_.front()->id));
+      remove(frames_.begin());
+    }
+    // Landmarks nobody observes any more are forgotten (none is in the prior).
+    const auto seen = observationCounts();
+    std::erase_if(landmarks_, [&](const auto& kv) { return !seen.count(kv.first); });
+    std::erase_if(retired_, [&](const auto& kv) { return kv.second < frames_.front()->id; });
+  }
+
+  std::set<LandmarkId> landmarksSeenBy(FrameId id) const {
+    std::set<LandmarkId> out;
+    for (const auto& o : observations_)
+      if (o.frame == id && landmarks_.count(o.landmark)) out.insert(o.landmark);
+    return out;
+  }
+
+  void remove(std::deque<std::unique_ptr<Frame>>::iterator it) {
+    const FrameId gone = (*it)->id;
+    frames_.erase(it);
+    std::erase_if(observations_, [gone](const Obs& o) { return o.frame == gone; });
+  }
+
+  // The new prior from `factors` plus the current prior, with the blocks `drop` eliminated,
+  // and the landmarks `with` marginalised with all their observations: they leave the
+  // window (observations of them in frames up to the newest are not taken again).
+  void marginalize(std::vector<LinearizedFactor> factors, const std::set<double*>& drop, const std::set<LandmarkId>& with = {}) {
+    std::vector<std::unique_ptr<ceres::CostFunction>> owned;
+    for (const auto& x : factors) owned.emplace_back(const_cast<ceres::CostFunction*>(x.cost));
+    const auto counts = observationCounts();
+    std::set<double*> local;
+    for (const LandmarkId id : with) {
+      if (counts.at(id) < p_.min_observations) continue;  // not in the problem: nothing to keep
+      double* l = landmarks_.at(id).data();
+      local.insert(l);
+      for (const auto& o : observations_)
+        if (o.landmark == id) {
+          owned.emplace_back(reprojection(o));
+          factors.push_back({owned.back().get(), {find(o.frame)->pose.data(), l}});
+        }
+    }
+    if (prior_) factors.push_back({prior_.get(), prior_->blocks()});
+    std::vector<double*> blocks;
+    for (const auto& x : factors)
+      for (double* b : x.blocks)
+        if (std::find(blocks.begin(), blocks.end(), b) == blocks.end()) blocks.push_back(b);
+    std::vector<int> sizes;
+    std::vector<const ceres::Manifold*> manifolds;
+    std::vector<bool> dropped, is_local;
+    bool keeps_something = false;
+    for (double* b : blocks) {
+      const bool pose = isPose(b), landmark = local.count(b) > 0;
+      sizes.push_back(pose ? 7 : landmark ? 3 : 9);
+      manifolds.push_back(pose ? &pose_manifold_ : nullptr);
+      dropped.push_back(drop.count(b) > 0 || landmark);
+      is_local.push_back(landmark);
+      keeps_something = keeps_something || !dropped.back();
+    }
+    if (!factors.empty())
+      prior_.reset(keeps_something ? new MarginalizationPrior(factors, blocks, sizes, manifolds, dropped, is_local) : nullptr);
+    const FrameId newest = frames_.back()->id;
+    for (const LandmarkId id : with) {
+      landmarks_.erase(id);
+      retired_[id] = newest;
+      std::erase_if(observations_, [id](const Obs& o) { return o.landmark == id; });
+    }
+  }
+
+  bool isPose(const double* b) const {
+    return std::any_of(frames_.begin(), frames_.end(), [b](const auto& f) { return f->pose.data() == b; });
+  }
+
+  camera::Rig rig_;
+  SlidingWindowParams p_;
+  PoseManifold pose_manifold_;
+  std::deque<std::unique_ptr<Frame>> frames_;  // stable addresses: the prior points into them
+  std::unique_ptr<MarginalizationPrior> prior_;
+  std::vector<Obs> observations_;
+  std::map<LandmarkId, std::array<double, 3>> landmarks_;
+  std::map<LandmarkId, FrameId> retired_;  // marginalised, with the newest frame at the time
+};
+
+}  // namespace efio::backend
