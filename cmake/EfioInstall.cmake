@@ -4,7 +4,7 @@ include(CMakePackageConfigHelpers)
 
 install(DIRECTORY include/efio DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 get_property(efio_plugins GLOBAL PROPERTY EFIO_PLUGINS)
-install(TARGETS efio_core ${efio_plugins} EXPORT efioTargets
+install(TARGETS efio_core efio_estimator ${efio_plugins} EXPORT efioTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 set(EFIO_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/efio)

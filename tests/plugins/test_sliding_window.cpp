@@ -67,7 +67,7 @@ TEST_CASE("the sliding window with IMU and reprojection factors follows the true
       if (!window.landmark(j)) window.setLandmark(j, points[j] + 0.03 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
     }
     const auto summary = window.optimize();
-    REQUIRE(summary.IsSolutionUsable());
+    REQUIRE(summary.usable);
     last = window.state(k);
     REQUIRE(last);
     worst_window = std::max(worst_window, (last->T_W_B.translation() - truth.T_W_B.translation()).norm());

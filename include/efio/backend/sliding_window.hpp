@@ -26,6 +26,7 @@
 #include <ceres/problem.h>
 #include <ceres/solver.h>
 
+#include "efio/backend/backend.hpp"
 #include "efio/backend/factors.hpp"
 #include "efio/backend/marginalization.hpp"
 #include "efio/camera/rig.hpp"
@@ -41,6 +42,11 @@ struct SlidingWindowParams {
   double reject = 6.0;                 ///< σ; observations further off after optimising are dropped
   double zero_velocity_sigma = 1e-3;   ///< m/s, the no-motion prior
   double gauge_sigma = 1e-4;           ///< the first pose's position (m) and yaw (rad)
+  /// The first frame's biases are known this well (static initialisation measures the
+  /// gyro bias; the accelerometer bias is only bounded): without it, biases drift along
+  /// the directions the IMU alone cannot observe.
+  double initial_gyro_bias_sigma = 2e-3;  ///< rad/s
+  double initial_acc_bias_sigma = 0.1;    ///< m/s²
   std::size_t min_observations = 2;    ///< a landmark enters the problem when seen this often
   /// Marginalise the landmarks of every frame that leaves (VINS-Mono-like, keeps all the
   /// visual information as relative-pose constraints); otherwise only those of keyframes,
@@ -53,6 +59,7 @@ struct SlidingWindowParams {
 
 class CeresSlidingWindow {
  public:
+  using Params = SlidingWindowParams;
   using FrameId = std::size_t;
   using LandmarkId = std::uint64_t;
 
@@ -75,6 +82,7 @@ class CeresSlidingWindow {
     f.still = still;
     f.gauge = frames_.empty() && !prior_;
     f.gauge_pose = initial.T_W_B;
+    f.gauge_speed = f.speed;
     // The IMU links it to the frame before only if that one still has its speed block.
     if (imu && !frames_.empty() && frames_.back()->inertial) f.imu = std::move(imu);
     frames_.push_back(std::move(owned));
@@ -96,10 +104,10 @@ class CeresSlidingWindow {
   }
   bool hasLandmark(LandmarkId id) const { return landmarks_.count(id) > 0; }
 
-  /// Optimises the window; returns Ceres' summary. Reprojection residuals above
+  /// Optimises the window. Reprojection residuals above
   /// `params.reject` σ after the optimisation remove the observation (an outlier the Huber loss only
   /// down-weighted).
-  ceres::Solver::Summary optimize() {
+  OptimizationReport optimize() {
     ceres::Problem::Options po;
     po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -141,7 +149,8 @@ class CeresSlidingWindow {
     }
     std::size_t k = 0;
     std::erase_if(observations_, [&](const Obs&) { return outlier[k++]; });
-    return summary;
+    return {summary.IsSolutionUsable(), summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1,
+            summary.final_cost, visual.size()};
   }
 
   std::optional<imu::NavState> state(FrameId id) const {
@@ -188,8 +197,9 @@ class CeresSlidingWindow {
     std::optional<imu::Preintegration> imu;  // from the frame before it in the window
     bool inertial = true;  // among the last K: has its speed block
     bool keyframe = false, still = false;
-    bool gauge = false;  // the first frame: its position and yaw are held at gauge_pose
+    bool gauge = false;  // the first frame: position, yaw and biases held at gauge_pose/_speed
     SE3 gauge_pose;
+    std::array<double, 9> gauge_speed{};
   };
   struct Obs {
     FrameId frame;
@@ -204,6 +214,15 @@ class CeresSlidingWindow {
     template <class T>
     bool operator()(const T* speed, T* r) const {
       for (int k = 0; k < 3; ++k) r[k] = speed[k] * T(inv_sigma);
+      return true;
+    }
+  };
+  // The first frame's biases: (b − b0) / σ.
+  struct BiasPrior {
+    Eigen::Matrix<double, 6, 1> b0, inv_sigma;
+    template <class T>
+    bool operator()(const T* speed, T* r) const {
+      for (int k = 0; k < 6; ++k) r[k] = (speed[3 + k] - T(b0[k])) * T(inv_sigma[k]);
       return true;
     }
   };
@@ -260,6 +279,14 @@ class CeresSlidingWindow {
       if (b.still && b.inertial)
         out.push_back({new ceres::AutoDiffCostFunction<ZeroVelocity, 3, 9>(new ZeroVelocity{1.0 / p_.zero_velocity_sigma}),
                        {b.speed.data()}});
+      if (b.gauge && b.inertial) {
+        BiasPrior prior;
+        for (int i = 0; i < 6; ++i) {
+          prior.b0[i] = b.gauge_speed[static_cast<std::size_t>(3 + i)];
+          prior.inv_sigma[i] = 1.0 / (i < 3 ? p_.initial_gyro_bias_sigma : p_.initial_acc_bias_sigma);
+        }
+        out.push_back({new ceres::AutoDiffCostFunction<BiasPrior, 6, 9>(new BiasPrior(prior)), {b.speed.data()}});
+      }
       if (b.gauge) {
         const SE3& T = b.gauge_pose;
         out.push_back({new ceres::AutoDiffCostFunction<GaugePrior, 4, 7>(
@@ -374,5 +401,7 @@ class CeresSlidingWindow {
   std::map<LandmarkId, std::array<double, 3>> landmarks_;
   std::map<LandmarkId, FrameId> retired_;  // marginalised, with the newest frame at the time
 };
+
+static_assert(Backend<CeresSlidingWindow>);
 
 }  // namespace efio::backend

@@ -86,6 +86,14 @@ class Frontend {
     if (poses_.count(frame)) poses_[frame] = T_W_C;
   }
 
+  /// Refined landmark positions (from the backend), by track id; unknown ids are ignored.
+  void setLandmarks(const std::map<std::uint64_t, Eigen::Vector3d>& p_W) {
+    for (Track& t : tracks_) {
+      const auto it = p_W.find(t.id);
+      if (t.persistent && it != p_W.end()) t.p_W = it->second;
+    }
+  }
+
   const std::vector<Track>& tracks() const { return tracks_; }
   const camera::Camera& camera() const { return camera_; }
   const FrontendStats& stats() const { return stats_; }

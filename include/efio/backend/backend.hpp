@@ -1,0 +1,42 @@
+#pragma once
+// The Backend policy: what the estimator needs from the optimiser of the sliding window.
+// CeresSlidingWindow (sliding_window.hpp) is the shipped one.
+#include <concepts>
+#include <cstdint>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "efio/camera/rig.hpp"
+#include "efio/imu/preintegration.hpp"
+#include "efio/imu/propagation.hpp"
+
+namespace efio::backend {
+
+/// What one optimisation did.
+struct OptimizationReport {
+  bool usable = false;          ///< the solution may be used (converged or stopped early)
+  int iterations = 0;
+  double final_cost = 0.0;
+  std::size_t reprojections = 0;  ///< visual residuals in the problem
+};
+
+template <class B>
+concept Backend = requires(B b, const B cb, std::size_t frame, const imu::NavState& state,
+                           std::optional<imu::Preintegration> imu, bool flag, int sensor, std::uint64_t landmark,
+                           const Eigen::Vector2d& px, const Eigen::Vector3d& p_W) {
+  typename B::Params;
+  requires std::constructible_from<B, const camera::Rig&, typename B::Params>;
+  b.addFrame(frame, state, imu, flag, flag);
+  b.addObservation(frame, sensor, landmark, px);
+  b.setLandmark(landmark, p_W);
+  { cb.hasLandmark(landmark) } -> std::same_as<bool>;
+  { b.optimize() } -> std::same_as<OptimizationReport>;
+  { cb.state(frame) } -> std::same_as<std::optional<imu::NavState>>;
+  { cb.landmarks() } -> std::same_as<std::vector<std::pair<std::uint64_t, Eigen::Vector3d>>>;
+  { cb.frameIds() } -> std::same_as<std::vector<std::size_t>>;
+};
+
+}  // namespace efio::backend

@@ -1,0 +1,458 @@
+#pragma once
+// Estimator<Config>: the whole pipeline of the paper for one bundle of measurements at a
+// time (a standard frame, or a tick, with the events and IMU samples since the last):
+//   static initialisation → IMU prediction → motion-compensated event frame (events) →
+//   feature tracking on each sensor → keyframe selection → sliding-window optimisation.
+// The optimisation needs no switching between sensors: each sensor adds what it tracks,
+// so black or blurred frames leave the events to carry the estimate, and the other way
+// round when hovering. A diverging estimate (non-finite, absurd velocity or biases) is
+// reset from the IMU prediction and reported, never output.
+//
+// With `backend_thread` the optimisation of frame k runs on its own thread while frame
+// k+1 is tracked (as the original does on the quadrotor); outputs then come one frame
+// later. Either way the output is deterministic: the threads meet at fixed points.
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <future>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "efio/backend/sliding_window.hpp"
+#include "efio/camera/rig.hpp"
+#include "efio/core/event_buffer.hpp"
+#include "efio/core/synchronizer.hpp"
+#include "efio/estimator/config.hpp"
+#include "efio/events/event_frame.hpp"
+#include "efio/events/motion.hpp"
+#include "efio/features/frontend.hpp"
+#include "efio/imu/static_init.hpp"
+
+namespace efio::estimator {
+
+/// The frontend as the estimator runs it: on estimated (not true) poses, triangulation
+/// accepts more angular error and less parallax (the backend refines every landmark), and
+/// features re-anchor every 3 frames (each anchor costs a rotation warp of its image;
+/// 3 is as accurate as 30 on the simulated sequences and 4x faster).
+inline features::FrontendParams estimatorFrontendDefaults() {
+  features::FrontendParams p;
+  p.triangulation.max_angular_error = 0.01;
+  p.triangulation.min_conditioning = 1e-4;
+  p.max_anchor_age = 3;
+  return p;
+}
+
+/// Every parameter of an estimator. The policies' own parameters come from the Config.
+template <Config C>
+struct Params {
+  typename C::Window::Params window{};
+  typename C::Depth::Params depth{};
+  typename C::Detector::Params detector{};
+  typename C::Tracker::Params tracker{};
+  typename C::Backend::Params backend{};
+  events::EventFrameParams event_frame{};
+  float event_frame_white = 4.0f;      ///< events per white pixel of the tracked image
+  std::size_t min_window_events = 500;  ///< fewer events: no event frame
+  features::FrontendParams frontend = estimatorFrontendDefaults();
+  features::KeyframeSelector::Params keyframes{};
+  imu::StaticInitParams init{};
+  events::EventRateGate::Params still_events{};  ///< the paper's no-motion detector
+  double still_frames_px = 0.2;  ///< median frame-to-frame track motion below this: still (no events)
+  double max_speed = 30.0;       ///< m/s; beyond it the estimate is reset
+  double max_gyro_bias = 0.5;    ///< rad/s
+  double max_acc_bias = 2.0;     ///< m/s²
+  bool backend_thread = false;
+  bool output_landmarks = false;  ///< copy the landmark cloud into every output
+};
+
+enum class TrackingStatus {
+  Tracking,       ///< the optimised estimate
+  Reinitialized,  ///< the estimate diverged and was reset from the IMU prediction here
+};
+
+/// Mean wall time per stage, seconds.
+struct StageTimes {
+  double event_frame = 0, events_frontend = 0, frames_frontend = 0, backend = 0;
+  StageTimes& operator+=(const StageTimes& o) {
+    event_frame += o.event_frame;
+    events_frontend += o.events_frontend;
+    frames_frontend += o.frames_frontend;
+    backend += o.backend;
+    return *this;
+  }
+};
+
+/// The estimate at one frame.
+struct Output {
+  std::size_t index = 0;  ///< the bundle's index
+  Timestamp t = 0;
+  TrackingStatus status = TrackingStatus::Tracking;
+  SE3 T_W_C;  ///< the standard camera, or the event camera without frames
+  SE3 T_W_B;
+  Eigen::Vector3d v_W = Eigen::Vector3d::Zero();
+  imu::Bias bias;
+  std::vector<Eigen::Vector3d> landmarks;  ///< when Params::output_landmarks
+  std::size_t tracks_events = 0, tracks_frames = 0, landmarks_in_window = 0;
+  bool still = false, keyframe = false;
+  StageTimes times;
+};
+
+struct Stats {
+  std::size_t bundles = 0, outputs = 0, reinitializations = 0, event_frames = 0;
+  std::optional<Timestamp> initialized_at;
+  std::string init_message;  ///< why initialisation waits, or how it succeeded
+  StageTimes total;
+};
+
+template <Config C>
+class Estimator {
+ public:
+  using Config = C;
+  using Backend = typename C::Backend;
+  using ParamsType = Params<C>;
+  using Frontend = features::Frontend<typename C::Detector, typename C::Tracker>;
+
+  Estimator(const camera::Rig& rig, ParamsType params = {})
+      : rig_(rig), p_(params), init_(rig.imu, params.init), window_(params.window), depth_(params.depth),
+        renderer_(rig.camera(camera::kEventCamera).camera, params.event_frame), gate_(params.still_events),
+        events_(std::max<std::size_t>(4 * 15000, 1'000'000)) {
+    makeFrontends();
+  }
+  ~Estimator() {
+    if (job_.valid()) job_.wait();
+  }
+  Estimator(const Estimator&) = delete;
+  Estimator& operator=(const Estimator&) = delete;
+
+  /// Feeds one bundle (from a Synchronizer); returns the estimates that became final:
+  /// this bundle's (single-threaded), or the previous one's (backend thread).
+  std::vector<Output> process(const Bundle& b) {
+    ++stats_.bundles;
+    std::vector<Output> out;
+    appendImu(b.imu);
+    if constexpr (C::use_events) events_.push(b.events);
+    if (!state_) {
+      initialize(b);
+      if (!state_) return out;
+    }
+    Work w;
+    w.index = b.index;
+    w.t = b.t;
+    predict(b, w);
+    track(b, w);
+    // The backend of the previous frame must be done before this one enters it.
+    if (job_.valid()) out.push_back(collect());
+    if (p_.backend_thread) {
+      job_ = std::async(std::launch::async, [this, w = std::move(w)]() mutable { return optimize(std::move(w)); });
+    } else {
+      pending_ = optimize(std::move(w));
+      out.push_back(finish(*pending_));
+    }
+    return out;
+  }
+
+  /// The outputs still pending at the end of the data (backend thread).
+  std::vector<Output> finish() {
+    std::vector<Output> out;
+    if (job_.valid()) out.push_back(collect());
+    return out;
+  }
+
+  const Stats& stats() const { return stats_; }
+  const camera::Rig& rig() const { return rig_; }
+  const ParamsType& params() const { return p_; }
+  /// The frontends (for pictures and diagnostics); null when the config does not use the sensor.
+  const Frontend* eventsFrontend() const { return events_frontend_.get(); }
+  const Frontend* framesFrontend() const { return frames_frontend_.get(); }
+  /// The last event frame rendered (8 bit), for pictures.
+  const cv::Mat& lastEventImage() const { return event_image_; }
+
+ private:
+  // What one frame carries from tracking to the backend.
+  struct Work {
+    std::size_t index = 0;
+    Timestamp t = 0;
+    imu::NavState predicted;
+    std::optional<imu::Preintegration> preintegration;
+    bool reset = false;  // no IMU link to the previous frame: restart the window here
+    bool keyframe = false, still = false;
+    std::vector<std::tuple<int, std::uint64_t, Eigen::Vector3d, std::vector<features::Observation>>> tracks;
+    std::size_t tracks_events = 0, tracks_frames = 0;
+    StageTimes times;
+  };
+  struct Result {
+    Output output;
+    std::vector<std::pair<std::size_t, SE3>> poses;  // T_W_B of the window's frames
+    std::map<std::uint64_t, Eigen::Vector3d> landmarks;
+    imu::NavState state;
+  };
+
+  using Clock = std::chrono::steady_clock;
+  static double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+  void makeFrontends() {
+    if constexpr (C::use_events)
+      events_frontend_ = std::make_unique<Frontend>(rig_.camera(camera::kEventCamera).camera, typename C::Detector(p_.detector),
+                                                    typename C::Tracker(p_.tracker), p_.frontend, 0);
+    if constexpr (C::use_frames)
+      frames_frontend_ = std::make_unique<Frontend>(rig_.camera(camera::kStandardCamera).camera, typename C::Detector(p_.detector),
+                                                    typename C::Tracker(p_.tracker), p_.frontend, std::uint64_t{1} << 40);
+  }
+
+  void appendImu(const std::vector<ImuSample>& samples) {
+    for (const auto& s : samples)
+      if (imu_.empty() || s.t > imu_.back().t) imu_.push_back(s);
+    while (imu_.size() > 2 && imu_.back().t - imu_.front().t > milliseconds(2000)) imu_.pop_front();
+  }
+
+  std::vector<ImuSample> imuBetween(Timestamp t0, Timestamp t1) const {
+    std::vector<ImuSample> s;
+    for (const auto& x : imu_)
+      if (x.t >= t0 && x.t <= t1) s.push_back(x);
+    return s;
+  }
+
+  void initialize(const Bundle& b) {
+    const auto status = init_.add(b.imu);
+    stats_.init_message = init_.reason();
+    if (status == imu::StaticInitializer::Status::Initialized) {
+      imu::NavState s = init_.state();
+      s.t = b.t;  // still: the state holds up to the bundle's time
+      state_ = s;
+      stats_.initialized_at = b.t;
+      fresh_ = true;
+    } else if (status == imu::StaticInitializer::Status::Moving || status == imu::StaticInitializer::Status::StaticIntervalTooShort) {
+      init_ = imu::StaticInitializer(rig_.imu, p_.init);  // wait for the next still interval
+    }
+  }
+
+  void predict(const Bundle& b, Work& w) {
+    const imu::NavState& s = *state_;
+    if (fresh_) {  // the first frame of a window: the state as it is
+      w.predicted = s;
+      w.predicted.t = b.t;
+      w.reset = true;
+      fresh_ = false;
+      return;
+    }
+    const auto samples = imuBetween(s.t, b.t);
+    if (b.imu_gap || samples.size() < 2 || samples.front().t > s.t || samples.back().t < b.t) {
+      // No IMU across the gap: constant velocity, and the window restarts here.
+      w.predicted = s;
+      w.predicted.t = b.t;
+      w.predicted.T_W_B = SE3(s.T_W_B.so3(), s.T_W_B.translation() + s.v_W * nsToSeconds(b.t - s.t));
+      w.reset = true;
+      return;
+    }
+    w.preintegration.emplace(rig_.imu, s.bias, samples);
+    w.predicted = imu::predict(s, *w.preintegration);
+    w.predicted.t = b.t;
+  }
+
+  // The event frame and both frontends, at the predicted poses.
+  void track(const Bundle& b, Work& w) {
+    const SE3& T_W_B = w.predicted.T_W_B;
+    if constexpr (C::use_events) {
+      const auto& cam = rig_.camera(camera::kEventCamera);
+      const SE3 T_W_C = T_W_B * cam.T_B_C;
+      auto t0 = Clock::now();
+      const auto events = window_.select(events_, b.t);
+      if (events.size() >= p_.min_window_events) {
+        // The body motion over the window, from the latest estimate before it.
+        imu::NavState from = *state_;
+        for (const auto& h : history_)
+          if (h.t <= events.front().t) from = h;
+        auto samples = imuBetween(from.t, b.t);
+        const imu::WindowMotion body = samples.size() >= 2 ? imu::WindowMotion::integrate(from, samples, p_.backend.gravity)
+                                                           : imu::WindowMotion::integrate(w.predicted, {}, p_.backend.gravity);
+        const events::ImuCameraMotion motion(body, cam.T_B_C, b.t);
+        in_view_.clear();
+        const SE3 T_C_W = T_W_C.inverse();
+        for (const auto& [id, p] : landmarks_) {
+          const Eigen::Vector3d q = T_C_W * p;
+          if (q.z() <= 0) continue;
+          if (const auto px = cam.camera.project(q); px && cam.camera.isInside(*px))
+            in_view_.push_back({px->template cast<float>(), static_cast<float>(q.z())});
+        }
+        depth_.update(in_view_, cam.camera.width(), cam.camera.height());
+        renderer_.renderFast(events, motion, depth_.inverseDepth(), event_frame_);
+        events::toImage8(event_frame_, event_image_, p_.event_frame_white);
+        ++stats_.event_frames;
+        w.times.event_frame = since(t0);
+        t0 = Clock::now();
+        events_frontend_->process(w.index, event_image_, T_W_C);
+        w.times.events_frontend = since(t0);
+      }
+      w.tracks_events = events_frontend_->tracks().size();
+      w.still = gate_.isStill(events_, b.t);
+    }
+    if constexpr (C::use_frames) {
+      if (b.frame && !b.frame->image.empty()) {
+        const auto t0 = Clock::now();
+        frames_frontend_->process(w.index, b.frame->image, T_W_B * rig_.camera(camera::kStandardCamera).T_B_C);
+        w.times.frames_frontend = since(t0);
+        if (!C::use_events) w.still = medianMotion(*frames_frontend_, w.index) < p_.still_frames_px;
+      }
+      w.tracks_frames = frames_frontend_->tracks().size();
+    }
+    w.keyframe = selectKeyframe(C::use_frames ? *frames_frontend_ : *events_frontend_) || w.reset;
+    // The persistent tracks, with their history, for the backend.
+    const auto collectTracks = [&](const Frontend* f, int sensor) {
+      if (!f) return;
+      for (const auto& t : f->tracks())
+        if (t.persistent && !t.history.empty() && t.history.back().frame == w.index)
+          w.tracks.emplace_back(sensor, t.id, t.p_W, t.history);
+    };
+    collectTracks(events_frontend_.get(), 0);
+    collectTracks(frames_frontend_.get(), 1);
+  }
+
+  // Median image motion of the tracks between their last two observations (px).
+  static double medianMotion(const Frontend& f, std::size_t frame) {
+    std::vector<double> d;
+    for (const auto& t : f.tracks())
+      if (t.history.size() >= 2 && t.history.back().frame == frame && t.history[t.history.size() - 2].frame + 1 == frame)
+        d.push_back((t.history.back().px - t.history[t.history.size() - 2].px).norm());
+    if (d.size() < 10) return 1e9;  // too few to tell
+    std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+    return d[d.size() / 2];
+  }
+
+  bool selectKeyframe(const Frontend& f) {
+    std::size_t kept = 0;
+    std::vector<double> parallax;
+    for (const auto& t : f.tracks()) {
+      const auto it = keyframe_px_.find(t.id);
+      if (it == keyframe_px_.end()) continue;
+      ++kept;
+      parallax.push_back((t.px - it->second).norm());
+    }
+    double median = 0;
+    if (!parallax.empty()) {
+      std::nth_element(parallax.begin(), parallax.begin() + static_cast<std::ptrdiff_t>(parallax.size() / 2), parallax.end());
+      median = parallax[parallax.size() / 2];
+    }
+    const bool key = features::KeyframeSelector{p_.keyframes}.isKeyframe(kept, keyframe_px_.size(), median);
+    if (key) {
+      keyframe_px_.clear();
+      for (const auto& t : f.tracks()) keyframe_px_[t.id] = t.px;
+    }
+    return key;
+  }
+
+  // The backend step (may run on the backend thread: touches only the backend).
+  Result optimize(Work w) {
+    const auto t0 = Clock::now();
+    if (w.reset || !backend_) backend_ = std::make_unique<Backend>(rig_, p_.backend);
+    backend_->addFrame(w.index, w.predicted, std::move(w.preintegration), w.keyframe, w.still);
+    for (const auto& [sensor, id, p_W, history] : w.tracks) {
+      if (!backend_->hasLandmark(id)) {
+        backend_->setLandmark(id, p_W);
+        for (const auto& o : history) backend_->addObservation(o.frame, sensor, id, o.px.template cast<double>());
+      } else {
+        backend_->addObservation(w.index, sensor, id, history.back().px.template cast<double>());
+      }
+    }
+    const backend::OptimizationReport report = backend_->optimize();
+    Result r;
+    auto s = backend_->state(w.index);
+    r.output.status = TrackingStatus::Tracking;
+    if (!report.usable || !s || !sane(*s)) {  // diverged: restart the window at the prediction
+      ++stats_.reinitializations;
+      r.output.status = TrackingStatus::Reinitialized;
+      imu::NavState restart = w.predicted;
+      if (!sane(restart)) restart = *state_;
+      restart.t = w.index == 0 ? restart.t : w.t;
+      if (!sane(restart)) restart.v_W.setZero(), restart.bias = {};
+      backend_ = std::make_unique<Backend>(rig_, p_.backend);
+      backend_->addFrame(w.index, restart, std::nullopt, true, w.still);
+      s = restart;
+    }
+    r.state = *s;
+    for (const std::size_t id : backend_->frameIds())
+      if (const auto x = backend_->state(id)) r.poses.emplace_back(id, x->T_W_B);
+    for (const auto& [id, p] : backend_->landmarks()) r.landmarks[id] = p;
+    Output& o = r.output;
+    o.index = w.index;
+    o.t = w.t;
+    o.T_W_B = s->T_W_B;
+    o.T_W_C = s->T_W_B * rig_.camera(C::use_frames ? camera::kStandardCamera : camera::kEventCamera).T_B_C;
+    o.v_W = s->v_W;
+    o.bias = s->bias;
+    o.tracks_events = w.tracks_events;
+    o.tracks_frames = w.tracks_frames;
+    o.landmarks_in_window = r.landmarks.size();
+    o.still = w.still;
+    o.keyframe = w.keyframe;
+    o.times = w.times;
+    o.times.backend = since(t0);
+    if (p_.output_landmarks)
+      for (const auto& [id, p] : r.landmarks) o.landmarks.push_back(p);
+    return r;
+  }
+
+  bool sane(const imu::NavState& s) const {
+    return s.T_W_B.translation().allFinite() && s.T_W_B.quaternion().coeffs().allFinite() && s.v_W.allFinite() &&
+           s.bias.gyro.allFinite() && s.bias.acc.allFinite() && s.v_W.norm() < p_.max_speed &&
+           s.bias.gyro.norm() < p_.max_gyro_bias && s.bias.acc.norm() < p_.max_acc_bias;
+  }
+
+  Output collect() {
+    pending_ = job_.get();
+    return finish(*pending_);
+  }
+
+  // Applies a backend result: the state for the next prediction, refined poses and
+  // landmarks for the frontends.
+  Output finish(const Result& r) {
+    state_ = r.state;
+    history_.push_back(r.state);
+    while (history_.size() > 2 && history_.back().t - history_.front().t > milliseconds(1000)) history_.pop_front();
+    landmarks_ = r.landmarks;
+    const auto update = [&](Frontend* f, std::size_t role) {
+      if (!f) return;
+      const SE3& T_B_C = rig_.camera(role).T_B_C;
+      for (const auto& [id, T_W_B] : r.poses) f->setPose(id, T_W_B * T_B_C);
+      f->setLandmarks(r.landmarks);
+    };
+    update(events_frontend_.get(), camera::kEventCamera);
+    update(frames_frontend_.get(), camera::kStandardCamera);
+    ++stats_.outputs;
+    stats_.total += r.output.times;
+    return r.output;
+  }
+
+  camera::Rig rig_;
+  ParamsType p_;
+  imu::StaticInitializer init_;
+  typename C::Window window_;
+  typename C::Depth depth_;
+  events::EventFrameRenderer renderer_;
+  events::EventRateGate gate_;
+  EventBuffer events_;
+  std::deque<ImuSample> imu_;
+  std::unique_ptr<Frontend> events_frontend_, frames_frontend_;
+  std::unique_ptr<Backend> backend_;
+  std::optional<imu::NavState> state_;  // the latest estimate
+  bool fresh_ = false;                  // state_ comes from initialisation: no IMU link yet
+  std::deque<imu::NavState> history_;   // recent estimates, for the event windows' motion
+  std::map<std::uint64_t, Eigen::Vector3d> landmarks_;  // the backend's, for the depth
+  std::map<std::uint64_t, Eigen::Vector2f> keyframe_px_;
+  std::vector<events::LandmarkInView> in_view_;
+  cv::Mat event_frame_, event_image_;
+  std::future<Result> job_;
+  std::optional<Result> pending_;
+  Stats stats_;
+};
+
+// The shipped configurations are compiled once, in the efio::estimator library.
+extern template class Estimator<EventsFramesImu>;
+extern template class Estimator<EventsImu>;
+extern template class Estimator<FramesImu>;
+
+}  // namespace efio::estimator

@@ -1,0 +1,143 @@
+#pragma once
+// Every estimator parameter by name ("backend.frames", "window.count", ...): printed with
+// its default by `efio_run --print-params`, overridden from a YAML file by `--params`.
+// The YAML may be flat (`backend.frames: 5`) or nested (`backend: {frames: 5}`); an
+// unknown name is an error naming it, never silently ignored.
+#include <functional>
+#include <ostream>
+#include <string>
+#include <type_traits>
+#include <variant>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "efio/core/error.hpp"
+#include "efio/estimator/estimator.hpp"
+
+namespace efio::estimator {
+
+/// A reference to one parameter of a known type.
+using ParamRef = std::variant<double*, float*, int*, std::size_t*, bool*, Duration*>;
+
+struct NamedParam {
+  std::string name;
+  ParamRef ref;
+  std::string help;
+};
+
+/// The parameters of the paper's policies and the estimator (for configurations using
+/// PaperPolicies; a custom policy adds its own to this list).
+template <Config C>
+std::vector<NamedParam> parameterTable(Params<C>& p) {
+  std::vector<NamedParam> t;
+  auto add = [&](std::string name, ParamRef ref, std::string help) { t.push_back({std::move(name), ref, std::move(help)}); };
+  if constexpr (std::is_same_v<typename C::Window, events::FixedCountWindow>)
+    add("window.count", &p.window.count, "N, events per event frame");
+  if constexpr (std::is_same_v<typename C::Depth, events::MedianLandmarkDepth>) {
+    add("depth.fallback_depth", &p.depth.fallback_depth, "m, scene depth before any landmark is known");
+    add("depth.min_landmarks", &p.depth.min_landmarks, "landmarks needed for a median depth");
+  }
+  if constexpr (std::is_same_v<typename C::Detector, features::FastGridDetector>) {
+    add("detector.threshold", &p.detector.threshold, "FAST threshold (8 bit)");
+    add("detector.bucket", &p.detector.bucket, "px, bucket side");
+    add("detector.per_bucket", &p.detector.per_bucket, "new features per bucket");
+    add("detector.border", &p.detector.border, "px kept free at the border");
+    add("detector.max_features", &p.detector.max_features, "features per image");
+  }
+  if constexpr (std::is_same_v<typename C::Tracker, features::PyramidalKlt>) {
+    add("tracker.levels", &p.tracker.levels, "pyramid levels");
+    add("tracker.patch", &p.tracker.patch, "px, KLT window side");
+    add("tracker.iterations", &p.tracker.iterations, "KLT iterations");
+    add("tracker.max_forward_backward", &p.tracker.max_forward_backward, "px, forward-backward check");
+  }
+  if constexpr (std::is_same_v<typename C::Backend, backend::CeresSlidingWindow>) {
+    add("backend.frames", &p.backend.frames, "K, recent frames with velocity and biases");
+    add("backend.keyframes", &p.backend.keyframes, "M, older keyframes (pose only)");
+    add("backend.sigma_px_events", &p.backend.sigma_px[0], "px, reprojection sigma of event-frame features");
+    add("backend.sigma_px_frames", &p.backend.sigma_px[1], "px, reprojection sigma of frame features");
+    add("backend.huber", &p.backend.huber, "robust loss threshold, sigma");
+    add("backend.reject", &p.backend.reject, "sigma; observations further off are dropped");
+    add("backend.zero_velocity_sigma", &p.backend.zero_velocity_sigma, "m/s, no-motion prior");
+    add("backend.min_observations", &p.backend.min_observations, "observations before a landmark is optimised");
+    add("backend.max_iterations", &p.backend.max_iterations, "Ceres iterations per frame");
+    add("backend.marginalize_landmarks_of_every_frame", &p.backend.marginalize_landmarks_of_every_frame,
+        "keep every frame's visual information in the prior (else only keyframes')");
+  }
+  add("event_frame.bucket", &p.event_frame.bucket, "s, time span of one linearised warp");
+  add("event_frame.white", &p.event_frame_white, "events per white pixel of the tracked image");
+  add("event_frame.min_events", &p.min_window_events, "fewer events in the window: no event frame");
+  add("frontend.min_tracked", &p.frontend.min_tracked, "detect again below this many tracks");
+  add("frontend.max_anchor_age", &p.frontend.max_anchor_age, "frames before a feature is re-anchored");
+  add("frontend.max_reprojection", &p.frontend.max_reprojection, "px, persistent track vs its landmark");
+  add("frontend.ransac_threshold", &p.frontend.ransac.threshold, "rad, 2-point RANSAC threshold");
+  add("frontend.triangulation_min_conditioning", &p.frontend.triangulation.min_conditioning, "parallax needed");
+  add("frontend.triangulation_max_angular_error", &p.frontend.triangulation.max_angular_error, "rad per ray");
+  add("keyframes.min_tracked_fraction", &p.keyframes.min_tracked_fraction, "keyframe when fewer tracks survive");
+  add("keyframes.min_median_parallax", &p.keyframes.min_median_parallax, "px, keyframe beyond this parallax");
+  add("init.window", &p.init.window, "s of still data for static initialisation");
+  add("still.window", &p.still_events.window, "s, event-rate window of the no-motion detector");
+  add("still.min_rate", &p.still_events.min_rate, "events/s; below it the sensor is still");
+  add("still.frames_px", &p.still_frames_px, "px, median frame motion below it: still (frames only)");
+  add("max_speed", &p.max_speed, "m/s; a faster estimate is reset");
+  add("backend_thread", &p.backend_thread, "run the backend on its own thread");
+  return t;
+}
+
+inline std::string formatParam(const ParamRef& r) {
+  return std::visit(
+      [](auto* v) -> std::string {
+        using T = std::remove_pointer_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, bool>) return *v ? "true" : "false";
+        else if constexpr (std::is_same_v<T, Duration>) return std::to_string(nsToSeconds(*v));
+        else return std::to_string(*v);
+      },
+      r);
+}
+
+template <Config C>
+void printParams(std::ostream& out, Params<C>& p) {
+  for (const auto& n : parameterTable(p)) out << n.name << ": " << formatParam(n.ref) << "  # " << n.help << '\n';
+}
+
+/// Applies a YAML file of overrides. Throws FileError naming the file and the parameter.
+template <Config C>
+void applyParams(const std::string& path, Params<C>& p) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw FileError(path, "cannot open file");
+  } catch (const YAML::Exception& e) {
+    throw FileError(path, static_cast<std::size_t>(e.mark.line + 1), "invalid YAML: " + e.msg);
+  }
+  if (root.IsNull()) return;
+  if (!root.IsMap()) throw FileError(path, "expected a map of parameter names to values");
+  auto table = parameterTable(p);
+  std::function<void(const YAML::Node&, const std::string&)> walk = [&](const YAML::Node& node, const std::string& prefix) {
+    for (const auto& kv : node) {
+      const std::string name = prefix + kv.first.as<std::string>();
+      if (kv.second.IsMap()) {
+        walk(kv.second, name + ".");
+        continue;
+      }
+      const auto it = std::find_if(table.begin(), table.end(), [&](const NamedParam& n) { return n.name == name; });
+      const std::size_t line = static_cast<std::size_t>(kv.first.Mark().line + 1);
+      if (it == table.end()) throw FileError(path, line, "unknown parameter '" + name + "' (efio_run --print-params lists them)");
+      try {
+        std::visit(
+            [&](auto* v) {
+              using T = std::remove_pointer_t<decltype(v)>;
+              if constexpr (std::is_same_v<T, Duration>) *v = secondsToNs(kv.second.as<double>());
+              else *v = kv.second.as<T>();
+            },
+            it->ref);
+      } catch (const YAML::Exception&) {
+        throw FileError(path, line, "parameter '" + name + "': cannot read '" + kv.second.as<std::string>("?") + "'");
+      }
+    }
+  };
+  walk(root, "");
+}
+
+}  // namespace efio::estimator
