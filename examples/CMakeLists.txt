@@ -21,3 +21,7 @@ efio_target_warnings(efio_sim)
 add_executable(efio_render efio_render.cpp)
 target_link_libraries(efio_render PRIVATE efio::ecd)
 efio_target_warnings(efio_render)
+
+add_executable(efio_run efio_run.cpp)
+target_link_libraries(efio_run PRIVATE efio::estimator efio::sim efio_datasets)
+efio_target_warnings(efio_run)

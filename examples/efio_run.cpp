@@ -1,0 +1,275 @@
+// efio_run: the estimator on a dataset (or the built-in simulated sequence), with the
+// accuracy against ground truth, the speed, and pictures.
+//   efio_run [--dataset PATH] [--mode efi|ei|fi|all] [--calib FILE [--imu FILE]]
+//            [--params FILE.yaml] [--out DIR] [--threads N] [--print-params]
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "common/open_dataset.hpp"
+#include "common/plot.hpp"
+#include "common/progress.hpp"
+#include "efio/core/memory_source.hpp"
+#include "efio/estimator/params_io.hpp"
+#include "efio/estimator/run.hpp"
+#include "efio/eval/metrics.hpp"
+#include "efio/io/calibration.hpp"
+#include "efio/io/trajectory.hpp"
+#include "efio/plugins/sim/simulator.hpp"
+
+namespace fs = std::filesystem;
+using namespace efio;
+
+namespace {
+
+const char* kUsage = R"(usage: efio_run [options]
+  --dataset PATH     an ECD folder or a ROS bag (default: the built-in simulated sequence)
+  --mode M           efi (events+frames+IMU), ei, fi, or all (default: all)
+  --calib FILE       Kalibr camchain-imucam YAML, ze rig YAML or ECD calib.txt
+                     (default: the dataset's camchain-imucam.yaml + imu.yaml, else calib.txt)
+  --imu FILE         Kalibr imu.yaml (default: imu.yaml beside the camchain)
+  --params FILE      YAML overrides of estimator parameters (see --print-params)
+  --out DIR          output folder (default: efio_out)
+  --threads N        1: deterministic single thread (default); 2: backend on its own thread
+  --sim-duration S   length of the built-in sequence in seconds (default 10)
+  --print-params     print every parameter with its default and exit
+)";
+
+struct Options {
+  std::string dataset, mode = "all", calib, imu, params, out = "efio_out";
+  int threads = 1;
+  double sim_duration = 10.0;
+};
+
+struct ModeReport {
+  std::string mode;
+  estimator::RunResult run;
+  std::optional<eval::Metrics> metrics;
+};
+
+camera::Rig datasetRig(const Options& o) {
+  if (!o.calib.empty()) return io::readRig(o.calib, o.imu.empty() ? std::nullopt : std::optional<std::string>(o.imu));
+  const fs::path d = fs::is_directory(o.dataset) ? fs::path(o.dataset) : fs::path(o.dataset).parent_path();
+  if (fs::exists(d / "camchain-imucam.yaml")) return io::readRig((d / "camchain-imucam.yaml").string());
+  if (fs::exists(d / "calib.txt")) return io::readRig((d / "calib.txt").string());
+  throw ConfigError(o.dataset + ": no calibration found (give --calib; the folder has no camchain-imucam.yaml or calib.txt)");
+}
+
+// The built-in sequence, simulated once and replayed for every mode.
+struct Recorded {
+  SourceInfo info;
+  Batch all;
+  camera::Rig rig;
+};
+Recorded simulate(double duration) {
+  sim::SimParams p;
+  p.trajectory.duration = duration;
+  sim::SimSource s(p);
+  Recorded r{s.info(), {}, p.rig};
+  examples::Progress progress("simulating", duration);
+  while (auto b = s.next()) {
+    r.all.events.insert(r.all.events.end(), b->events.begin(), b->events.end());
+    r.all.imu.insert(r.all.imu.end(), b->imu.begin(), b->imu.end());
+    r.all.frames.insert(r.all.frames.end(), std::make_move_iterator(b->frames.begin()), std::make_move_iterator(b->frames.end()));
+    r.all.ground_truth.insert(r.all.ground_truth.end(), b->ground_truth.begin(), b->ground_truth.end());
+    if (!b->imu.empty()) progress.update(nsToSeconds(b->imu.back().t));
+  }
+  progress.finish(std::to_string(r.all.events.size()) + " events");
+  return r;
+}
+
+template <class C>
+ModeReport runMode(Source& source, const camera::Rig& rig, const Options& o, double expected) {
+  estimator::Params<C> p;
+  if (!o.params.empty()) estimator::applyParams(o.params, p);
+  p.backend_thread = o.threads > 1;
+  examples::Progress progress(std::string("mode ") + C::name, expected);
+  estimator::RunOptions ro;
+  ro.expected_duration = expected;
+  ro.progress = [&](double done, double) { progress.update(done); };
+  ModeReport r{C::name, estimator::run<C>(source, rig, p, ro), std::nullopt};
+  progress.finish();
+  if (!r.run.ground_truth.empty() && r.run.estimate.size() >= 2) {
+    try {
+      r.metrics = eval::evaluate(r.run.ground_truth, r.run.estimate);
+    } catch (const Error& e) {
+      std::cerr << "efio_run: mode " << C::name << ": no metrics: " << e.what() << '\n';
+    }
+  }
+  return r;
+}
+
+void writeRpg(const std::string& path, const Trajectory& t, const char* header) {
+  std::ofstream out(path);
+  if (!out) throw FileError(path, "cannot write file");
+  out << "# " << header << '\n' << std::fixed << std::setprecision(9);
+  for (const auto& s : t) {
+    const auto& p = s.pose.translation();
+    const auto& q = s.pose.quaternion();
+    out << nsToSeconds(s.t) << ' ' << p.x() << ' ' << p.y() << ' ' << p.z() << ' ' << q.x() << ' ' << q.y() << ' ' << q.z()
+        << ' ' << q.w() << '\n';
+  }
+}
+
+double mean(double total, std::size_t n) { return n ? total / static_cast<double>(n) : 0.0; }
+
+void writeOutputs(const ModeReport& r, const fs::path& dir) {
+  fs::create_directories(dir);
+  const auto& run = r.run;
+  io::writeTrajectory((dir / "trajectory.txt").string(), run.estimate, "t px py pz qx qy qz qw (T_W_C)");
+  const std::size_t n = run.outputs.size();
+  {
+    std::ofstream t(dir / "timing.json");
+    t << std::setprecision(6) << "{\n  \"frames\": " << n << ",\n  \"data_seconds\": " << run.data_seconds
+      << ",\n  \"wall_seconds\": " << run.wall_seconds << ",\n  \"real_time_factor\": " << run.data_seconds / std::max(1e-9, run.wall_seconds)
+      << ",\n  \"mean_ms\": {\"event_frame\": " << 1e3 * mean(run.stats.total.event_frame, n)
+      << ", \"events_frontend\": " << 1e3 * mean(run.stats.total.events_frontend, n)
+      << ", \"frames_frontend\": " << 1e3 * mean(run.stats.total.frames_frontend, n)
+      << ", \"backend\": " << 1e3 * mean(run.stats.total.backend, n) << "}\n}\n";
+  }
+  if (!r.metrics) return;
+  const auto& m = *r.metrics;
+  writeRpg((dir / "stamped_traj_estimate.txt").string(), run.estimate, "timestamp tx ty tz qx qy qz qw");
+  writeRpg((dir / "stamped_groundtruth.txt").string(), run.ground_truth, "timestamp tx ty tz qx qy qz qw");
+  std::ofstream(dir / "eval_cfg.yaml") << "align_type: se3\nalign_num_frames: -1\n";
+  {
+    std::ofstream j(dir / "metrics.json");
+    j << std::setprecision(6) << "{\n  \"mode\": \"" << r.mode << "\",\n  \"poses\": " << m.poses << ",\n  \"distance_m\": " << m.distance
+      << ",\n  \"mean_position_error_m\": " << m.mean_position_error << ",\n  \"mean_position_error_percent\": "
+      << m.mean_position_error_percent << ",\n  \"mean_yaw_error_deg_per_m\": " << m.mean_yaw_error_deg_per_m
+      << ",\n  \"ate_rmse_m\": " << m.ate_rmse << ",\n  \"reinitializations\": " << run.stats.reinitializations << ",\n  \"relative_error_percent\": {";
+    for (std::size_t i = 0; i < m.relative.size(); ++i) {
+      std::vector<double> v = m.relative[i].errors;
+      std::sort(v.begin(), v.end());
+      j << (i ? ", " : "") << '"' << std::setprecision(3) << m.relative[i].length << "\": " << std::setprecision(6)
+        << (v.empty() ? 0.0 : v[v.size() / 2]);
+    }
+    j << "}\n}\n";
+  }
+  // Pictures: top view, position error over distance, relative errors.
+  const eval::Association a = eval::associate(run.ground_truth, run.estimate);
+  examples::Series gt{"ground truth", {}, {}, cv::Scalar(40, 40, 40)}, est{std::string("efio ") + r.mode, {}, {}, cv::Scalar(200, 90, 20)};
+  for (std::size_t i = 0; i < a.t.size(); ++i) {
+    const Eigen::Vector3d e = m.transform.apply(a.est[i].translation());
+    gt.x.push_back(a.gt[i].translation().x()), gt.y.push_back(a.gt[i].translation().y());
+    est.x.push_back(e.x()), est.y.push_back(e.y());
+  }
+  examples::Plot top("top view (SE(3)-aligned on 3-8 s)", "x [m]", "y [m]", true);
+  top.add(gt), top.add(est);
+  top.save((dir / "trajectory_top.png").string());
+  examples::Plot err("position error", "distance travelled [m]", "error [m]");
+  err.add({"position error", m.distance_at, m.position_error, cv::Scalar(30, 30, 200)});
+  err.save((dir / "position_error.png").string());
+  std::vector<std::string> groups;
+  std::vector<std::vector<double>> values;
+  for (const auto& rel : m.relative) {
+    std::ostringstream s;
+    s << std::setprecision(2) << rel.length << " m";
+    groups.push_back(s.str());
+    values.push_back(rel.errors);
+  }
+  examples::Plot::boxes((dir / "relative_error.png").string(), "relative translation error", "sub-trajectory length",
+                        "error [% of length]", groups, values);
+}
+
+void printTable(const std::vector<ModeReport>& reports) {
+  std::printf("\n%-5s %6s %9s %10s %12s %9s %7s %7s %9s %9s %9s %9s\n", "mode", "poses", "dist [m]", "mean err %",
+              "yaw [deg/m]", "ATE [m]", "reinit", "x RT", "evframe", "ev track", "fr track", "backend");
+  for (const auto& r : reports) {
+    const std::size_t n = r.run.outputs.size();
+    const auto& t = r.run.stats.total;
+    const double rt = r.run.data_seconds / std::max(1e-9, r.run.wall_seconds);
+    if (r.metrics)
+      std::printf("%-5s %6zu %9.3f %10.3f %12.3f %9.4f %7zu %7.1f", r.mode.c_str(), r.metrics->poses, r.metrics->distance,
+                  r.metrics->mean_position_error_percent, r.metrics->mean_yaw_error_deg_per_m, r.metrics->ate_rmse,
+                  r.run.stats.reinitializations, rt);
+    else
+      std::printf("%-5s %6zu %9s %10s %12s %9s %7zu %7.1f", r.mode.c_str(), n, "-", "-", "-", "-", r.run.stats.reinitializations, rt);
+    std::printf(" %7.2fms %7.2fms %7.2fms %7.2fms\n", 1e3 * mean(t.event_frame, n), 1e3 * mean(t.events_frontend, n),
+                1e3 * mean(t.frames_frontend, n), 1e3 * mean(t.backend, n));
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    Options o;
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      auto value = [&]() -> std::string {
+        if (i + 1 >= argc) throw ConfigError("efio_run: " + a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "--dataset") o.dataset = value();
+      else if (a == "--mode") o.mode = value();
+      else if (a == "--calib") o.calib = value();
+      else if (a == "--imu") o.imu = value();
+      else if (a == "--params") o.params = value();
+      else if (a == "--out") o.out = value();
+      else if (a == "--threads") o.threads = std::stoi(value());
+      else if (a == "--sim-duration") o.sim_duration = std::stod(value());
+      else if (a == "--print-params") {
+        estimator::Params<estimator::EventsFramesImu> p;
+        estimator::printParams(std::cout, p);
+        return 0;
+      } else if (a == "--help" || a == "-h") {
+        std::cout << kUsage;
+        return 0;
+      } else {
+        throw ConfigError("efio_run: unknown option '" + a + "' (see --help)");
+      }
+    }
+    if (o.mode != "all" && o.mode != "efi" && o.mode != "ei" && o.mode != "fi")
+      throw ConfigError("efio_run: --mode must be efi, ei, fi or all, not '" + o.mode + "'");
+    if (o.threads < 1 || o.threads > 2) throw ConfigError("efio_run: --threads must be 1 or 2");
+    if (!o.params.empty()) {  // fail before any work on a bad parameter file
+      estimator::Params<estimator::EventsFramesImu> p;
+      estimator::applyParams(o.params, p);
+    }
+    std::optional<Recorded> recorded;
+    camera::Rig rig;
+    if (o.dataset.empty()) {
+      if (o.sim_duration < 4.0) throw ConfigError("efio_run: --sim-duration must be at least 4 s");
+      recorded = simulate(o.sim_duration);
+      rig = recorded->rig;
+    } else {
+      rig = datasetRig(o);
+      for (const auto& w : rig.warnings) std::cerr << "efio_run: warning: " << w << '\n';
+    }
+    auto source = [&]() -> std::unique_ptr<Source> {
+      if (recorded) return std::make_unique<MemorySource>(recorded->info, recorded->all);
+      auto s = examples::openDataset(o.dataset);
+      const auto& info = s->info();
+      for (std::size_t role : {camera::kEventCamera, camera::kStandardCamera}) {
+        const auto& c = rig.camera(role).camera;
+        if (info.width > 0 && (c.width() != info.width || c.height() != info.height))
+          throw ConfigError(info.name + ": the sensor is " + std::to_string(info.width) + "x" + std::to_string(info.height) +
+                            " but the calibration of camera '" + rig.camera(role).label + "' is " + std::to_string(c.width()) +
+                            "x" + std::to_string(c.height()));
+      }
+      return s;
+    };
+    const double expected = recorded ? o.sim_duration : 0.0;
+    std::vector<ModeReport> reports;
+    auto one = [&]<class C>() {
+      auto s = source();
+      reports.push_back(runMode<C>(*s, rig, o, expected));
+      if (!reports.back().metrics && reports.back().run.ground_truth.empty())
+        std::cerr << "efio_run: " << s->info().name << " has no ground truth: trajectory written, metrics omitted\n";
+      writeOutputs(reports.back(), fs::path(o.out) / C::name);
+    };
+    if (o.mode == "all" || o.mode == "efi") one.template operator()<estimator::EventsFramesImu>();
+    if (o.mode == "all" || o.mode == "ei") one.template operator()<estimator::EventsImu>();
+    if (o.mode == "all" || o.mode == "fi") one.template operator()<estimator::FramesImu>();
+    printTable(reports);
+    std::printf("\noutputs in %s/<mode>/\n", o.out.c_str());
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "efio_run: " << e.what() << '\n';
+    return 1;
+  }
+}
