@@ -25,3 +25,8 @@ efio_target_warnings(efio_render)
 add_executable(efio_run efio_run.cpp)
 target_link_libraries(efio_run PRIVATE efio::estimator efio::sim efio_datasets)
 efio_target_warnings(efio_run)
+
+# A user-composed variant (docs/writing-a-policy.md): compiled in CI.
+add_executable(efio_custom_estimator custom_estimator.cpp)
+target_link_libraries(efio_custom_estimator PRIVATE efio::core efio::sim)
+efio_target_warnings(efio_custom_estimator)

@@ -35,6 +35,10 @@ const char* kUsage = R"(usage: efio_run [options]
   --out DIR          output folder (default: efio_out)
   --threads N        1: deterministic single thread (default); 2: backend on its own thread
   --sim-duration S   length of the built-in sequence in seconds (default 10)
+  --sim-scene NAME   its scene: poster, boxes, shapes or a scene YAML (default poster)
+  --sim-motion M     its motion: 6dof, translation or hover (default 6dof)
+  --sim-lights-off T,D  lights off from T for D seconds
+  --sim-hdr          HDR spotlights (parts of the scene 100x brighter)
   --print-params     print every parameter with its default and exit
 )";
 
@@ -42,6 +46,9 @@ struct Options {
   std::string dataset, mode = "all", calib, imu, params, out = "efio_out";
   int threads = 1;
   double sim_duration = 10.0;
+  std::string sim_scene = "poster", sim_motion = "6dof";
+  double lights_off_start = -1, lights_off_duration = 0;
+  bool sim_hdr = false;
 };
 
 struct ModeReport {
@@ -64,9 +71,15 @@ struct Recorded {
   Batch all;
   camera::Rig rig;
 };
-Recorded simulate(double duration) {
+Recorded simulate(const Options& o) {
+  const double duration = o.sim_duration;
   sim::SimParams p;
   p.trajectory.duration = duration;
+  p.scene = o.sim_scene;
+  p.trajectory.kind = sim::motionFromString(o.sim_motion);
+  p.illumination.hdr = o.sim_hdr;
+  p.illumination.lights_off_start = o.lights_off_start;
+  p.illumination.lights_off_duration = o.lights_off_duration;
   sim::SimSource s(p);
   Recorded r{s.info(), {}, p.rig};
   examples::Progress progress("simulating", duration);
@@ -201,7 +214,7 @@ int main(int argc, char** argv) {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
       auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw ConfigError("efio_run: " + a + " needs a value");
+        if (i + 1 >= argc) throw ConfigError("" + a + " needs a value");
         return argv[++i];
       };
       if (a == "--dataset") o.dataset = value();
@@ -212,7 +225,16 @@ int main(int argc, char** argv) {
       else if (a == "--out") o.out = value();
       else if (a == "--threads") o.threads = std::stoi(value());
       else if (a == "--sim-duration") o.sim_duration = std::stod(value());
-      else if (a == "--print-params") {
+      else if (a == "--sim-scene") o.sim_scene = value();
+      else if (a == "--sim-motion") o.sim_motion = value();
+      else if (a == "--sim-hdr") o.sim_hdr = true;
+      else if (a == "--sim-lights-off") {
+        const std::string v = value();
+        const auto comma = v.find(',');
+        if (comma == std::string::npos) throw ConfigError("--sim-lights-off takes START,DURATION in seconds");
+        o.lights_off_start = std::stod(v.substr(0, comma));
+        o.lights_off_duration = std::stod(v.substr(comma + 1));
+      } else if (a == "--print-params") {
         estimator::Params<estimator::EventsFramesImu> p;
         estimator::printParams(std::cout, p);
         return 0;
@@ -220,12 +242,12 @@ int main(int argc, char** argv) {
         std::cout << kUsage;
         return 0;
       } else {
-        throw ConfigError("efio_run: unknown option '" + a + "' (see --help)");
+        throw ConfigError("unknown option '" + a + "' (see --help)");
       }
     }
     if (o.mode != "all" && o.mode != "efi" && o.mode != "ei" && o.mode != "fi")
-      throw ConfigError("efio_run: --mode must be efi, ei, fi or all, not '" + o.mode + "'");
-    if (o.threads < 1 || o.threads > 2) throw ConfigError("efio_run: --threads must be 1 or 2");
+      throw ConfigError("--mode must be efi, ei, fi or all, not '" + o.mode + "'");
+    if (o.threads < 1 || o.threads > 2) throw ConfigError("--threads must be 1 or 2");
     if (!o.params.empty()) {  // fail before any work on a bad parameter file
       estimator::Params<estimator::EventsFramesImu> p;
       estimator::applyParams(o.params, p);
@@ -233,8 +255,8 @@ int main(int argc, char** argv) {
     std::optional<Recorded> recorded;
     camera::Rig rig;
     if (o.dataset.empty()) {
-      if (o.sim_duration < 4.0) throw ConfigError("efio_run: --sim-duration must be at least 4 s");
-      recorded = simulate(o.sim_duration);
+      if (o.sim_duration < 4.0) throw ConfigError("--sim-duration must be at least 4 s");
+      recorded = simulate(o);
       rig = recorded->rig;
     } else {
       rig = datasetRig(o);

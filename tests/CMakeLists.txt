@@ -19,6 +19,8 @@ add_executable(efio_unit_tests
   imu/test_propagation.cpp
   imu/test_static_init.cpp
   backend/test_factors.cpp backend/test_marginalization.cpp
+  eval/test_metrics.cpp
+  estimator/test_params.cpp
   test_umbrella.cpp)
 target_link_libraries(efio_unit_tests PRIVATE efio::core efio_catch_main)
 target_compile_definitions(efio_unit_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -43,6 +45,18 @@ if(EFIO_BUILD_EXAMPLES)
   target_compile_definitions(efio_plugin_tests PRIVATE EFIO_INSPECT_BIN="$<TARGET_FILE:efio_inspect>"
                                                        EFIO_RENDER_BIN="$<TARGET_FILE:efio_render>")
   add_dependencies(efio_plugin_tests efio_inspect efio_render)
+endif()
+
+# End to end: the estimators on simulated sequences, and efio_run (Release for meaningful numbers).
+add_executable(efio_e2e_tests end_to_end/test_estimator.cpp)
+target_link_libraries(efio_e2e_tests PRIVATE efio::estimator efio::sim efio_catch_main)
+target_compile_definitions(efio_e2e_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+efio_target_warnings(efio_e2e_tests)
+catch_discover_tests(efio_e2e_tests PROPERTIES LABELS e2e)
+if(EFIO_BUILD_EXAMPLES)
+  target_sources(efio_e2e_tests PRIVATE end_to_end/test_efio_run.cpp)
+  target_compile_definitions(efio_e2e_tests PRIVATE EFIO_RUN_BIN="$<TARGET_FILE:efio_run>")
+  add_dependencies(efio_e2e_tests efio_run)
 endif()
 
 # The installed package works for an outside project (tests/consumer).

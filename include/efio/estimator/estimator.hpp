@@ -62,7 +62,7 @@ struct Params {
   features::KeyframeSelector::Params keyframes{};
   imu::StaticInitParams init{};
   events::EventRateGate::Params still_events{};  ///< the paper's no-motion detector
-  double still_frames_px = 0.2;  ///< median frame-to-frame track motion below this: still (no events)
+  double still_frames_px = 0.2;  ///< median frame-to-frame track motion, rotation removed, below this: still
   double max_speed = 30.0;       ///< m/s; beyond it the estimate is reset
   double max_gyro_bias = 0.5;    ///< rad/s
   double max_acc_bias = 2.0;     ///< m/s²
@@ -144,6 +144,7 @@ class Estimator {
     w.index = b.index;
     w.t = b.t;
     predict(b, w);
+    handed_ = w.predicted;
     track(b, w);
     // The backend of the previous frame must be done before this one enters it.
     if (job_.valid()) out.push_back(collect());
@@ -232,7 +233,17 @@ class Estimator {
   }
 
   void predict(const Bundle& b, Work& w) {
-    const imu::NavState& s = *state_;
+    // With the backend busy on the previous frame, start from that frame's time (so every
+    // IMU factor spans exactly one frame): the latest refined state carried forward to it.
+    imu::NavState s = *state_;
+    if (job_.valid() && handed_.t > s.t) {
+      const auto gap = imuBetween(s.t, handed_.t);
+      if (gap.size() >= 2 && gap.front().t == s.t && gap.back().t == handed_.t)
+        s = imu::predict(s, imu::Preintegration(rig_.imu, s.bias, gap), p_.backend.gravity);
+      else
+        s = handed_;
+      s.t = handed_.t;
+    }
     if (fresh_) {  // the first frame of a window: the state as it is
       w.predicted = s;
       w.predicted.t = b.t;
@@ -294,9 +305,11 @@ class Estimator {
     if constexpr (C::use_frames) {
       if (b.frame && !b.frame->image.empty()) {
         const auto t0 = Clock::now();
-        frames_frontend_->process(w.index, b.frame->image, T_W_B * rig_.camera(camera::kStandardCamera).T_B_C);
+        const SE3 T_W_C = T_W_B * rig_.camera(camera::kStandardCamera).T_B_C;
+        frames_frontend_->process(w.index, b.frame->image, T_W_C);
         w.times.frames_frontend = since(t0);
-        if (!C::use_events) w.still = medianMotion(*frames_frontend_, w.index) < p_.still_frames_px;
+        // Still when the events say so (the paper's detector) or the frames do.
+        w.still = w.still || medianMotion(*frames_frontend_, w.index, T_W_C) < p_.still_frames_px;
       }
       w.tracks_frames = frames_frontend_->tracks().size();
     }
@@ -312,12 +325,22 @@ class Estimator {
     collectTracks(frames_frontend_.get(), 1);
   }
 
-  // Median image motion of the tracks between their last two observations (px).
-  static double medianMotion(const Frontend& f, std::size_t frame) {
+  // Median image motion of the tracks between their last two observations, after removing
+  // the predicted rotation between the frames (px): what translation moves the features.
+  double medianMotion(const Frontend& f, std::size_t frame, const SE3& T_W_C) {
+    const auto& cam = f.camera();
     std::vector<double> d;
-    for (const auto& t : f.tracks())
-      if (t.history.size() >= 2 && t.history.back().frame == frame && t.history[t.history.size() - 2].frame + 1 == frame)
-        d.push_back((t.history.back().px - t.history[t.history.size() - 2].px).norm());
+    if (prev_frame_T_W_C_) {
+      const SO3 R_curr_prev = T_W_C.so3().inverse() * prev_frame_T_W_C_->so3();
+      for (const auto& t : f.tracks()) {
+        if (t.history.size() < 2 || t.history.back().frame != frame) continue;
+        const auto& before = t.history[t.history.size() - 2];
+        if (before.frame + 1 != frame) continue;
+        const auto px = cam.project(R_curr_prev * cam.backProject(before.px.template cast<double>()));
+        if (px) d.push_back((*px - t.history.back().px.template cast<double>()).norm());
+      }
+    }
+    prev_frame_T_W_C_ = T_W_C;
     if (d.size() < 10) return 1e9;  // too few to tell
     std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
     return d[d.size() / 2];
@@ -439,10 +462,12 @@ class Estimator {
   std::unique_ptr<Frontend> events_frontend_, frames_frontend_;
   std::unique_ptr<Backend> backend_;
   std::optional<imu::NavState> state_;  // the latest estimate
+  imu::NavState handed_;                // the prediction of the frame last given to the backend
   bool fresh_ = false;                  // state_ comes from initialisation: no IMU link yet
   std::deque<imu::NavState> history_;   // recent estimates, for the event windows' motion
   std::map<std::uint64_t, Eigen::Vector3d> landmarks_;  // the backend's, for the depth
   std::map<std::uint64_t, Eigen::Vector2f> keyframe_px_;
+  std::optional<SE3> prev_frame_T_W_C_;  // the previous standard frame's predicted pose
   std::vector<events::LandmarkInView> in_view_;
   cv::Mat event_frame_, event_image_;
   std::future<Result> job_;

@@ -78,7 +78,7 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("init.window", &p.init.window, "s of still data for static initialisation");
   add("still.window", &p.still_events.window, "s, event-rate window of the no-motion detector");
   add("still.min_rate", &p.still_events.min_rate, "events/s; below it the sensor is still");
-  add("still.frames_px", &p.still_frames_px, "px, median frame motion below it: still (frames only)");
+  add("still.frames_px", &p.still_frames_px, "px, median frame motion (rotation removed) below it: still");
   add("max_speed", &p.max_speed, "m/s; a faster estimate is reset");
   add("backend_thread", &p.backend_thread, "run the backend on its own thread");
   return t;

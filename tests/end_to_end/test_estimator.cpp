@@ -1,0 +1,96 @@
+// The three shipped estimators end to end on a short simulated sequence with exact ground
+// truth (5 s of the poster, hand-held 6-DoF motion after 1.5 s still), with the paper's
+// metric. docs/results.md has the full 15 s table; these thresholds hold with margin.
+#include "efio/estimator/run.hpp"
+#undef CHECK  // glog's CHECK, from Ceres
+
+#include <catch2/catch.hpp>
+
+#include "efio/core/memory_source.hpp"
+#include "efio/eval/metrics.hpp"
+#include "efio/plugins/sim/simulator.hpp"
+
+using namespace efio;
+
+namespace {
+
+struct Recorded {
+  SourceInfo info;
+  Batch all;
+  camera::Rig rig;
+};
+
+const Recorded& sequence() {
+  static const Recorded r = [] {
+    sim::SimParams p;
+    p.trajectory.duration = 5.0;
+    sim::SimSource s(p);
+    Recorded x{s.info(), {}, p.rig};
+    while (auto b = s.next()) {
+      x.all.events.insert(x.all.events.end(), b->events.begin(), b->events.end());
+      x.all.imu.insert(x.all.imu.end(), b->imu.begin(), b->imu.end());
+      x.all.frames.insert(x.all.frames.end(), b->frames.begin(), b->frames.end());
+      x.all.ground_truth.insert(x.all.ground_truth.end(), b->ground_truth.begin(), b->ground_truth.end());
+    }
+    return x;
+  }();
+  return r;
+}
+
+template <class C>
+estimator::RunResult runOn(const Recorded& r, estimator::Params<C> p = {}) {
+  MemorySource source(r.info, r.all);
+  return estimator::run<C>(source, r.rig, p);
+}
+
+template <class C>
+eval::Metrics accuracy(const estimator::RunResult& r) {
+  for (const auto& o : r.outputs) {
+    REQUIRE(o.T_W_C.translation().allFinite());
+    REQUIRE(o.T_W_C.quaternion().coeffs().allFinite());
+  }
+  const auto m = eval::evaluate(r.ground_truth, r.estimate);
+  INFO(C::name << ": mean position error " << m.mean_position_error_percent << " % of " << m.distance << " m, yaw "
+               << m.mean_yaw_error_deg_per_m << " deg/m, " << r.stats.reinitializations << " resets");
+  CHECK(r.stats.reinitializations == 0);
+  CHECK(m.poses > 80);  // every frame after the 1 s static initialisation
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("events, frames and IMU track the simulated poster within 0.6 percent", "[e2e][estimator]") {
+  const auto m = accuracy<estimator::EventsFramesImu>(runOn<estimator::EventsFramesImu>(sequence()));
+  CHECK(m.mean_position_error_percent < 0.6);
+}
+
+TEST_CASE("events and IMU track the simulated poster within 1.2 percent", "[e2e][estimator]") {
+  const auto m = accuracy<estimator::EventsImu>(runOn<estimator::EventsImu>(sequence()));
+  CHECK(m.mean_position_error_percent < 1.2);
+}
+
+TEST_CASE("frames and IMU track the simulated poster within 0.6 percent", "[e2e][estimator]") {
+  const auto m = accuracy<estimator::FramesImu>(runOn<estimator::FramesImu>(sequence()));
+  CHECK(m.mean_position_error_percent < 0.6);
+}
+
+TEST_CASE("the single-threaded estimator is bit-identical run to run", "[e2e][estimator]") {
+  const auto a = runOn<estimator::FramesImu>(sequence()), b = runOn<estimator::FramesImu>(sequence());
+  REQUIRE(a.estimate.size() == b.estimate.size());
+  for (std::size_t i = 0; i < a.estimate.size(); ++i) {
+    REQUIRE(a.estimate[i].t == b.estimate[i].t);
+    REQUIRE(a.estimate[i].pose.translation() == b.estimate[i].pose.translation());
+    REQUIRE(a.estimate[i].pose.quaternion().coeffs() == b.estimate[i].pose.quaternion().coeffs());
+  }
+}
+
+// The frontend then tracks frame k+1 before frame k is optimised (one frame of lag in its
+// poses and landmarks): measured 0.65 % against 0.43 % single-threaded.
+TEST_CASE("with the backend on its own thread every frame still gets an estimate within 1 percent", "[e2e][estimator]") {
+  estimator::Params<estimator::EventsFramesImu> p;
+  p.backend_thread = true;
+  const auto threaded = runOn<estimator::EventsFramesImu>(sequence(), p);
+  const auto m = accuracy<estimator::EventsFramesImu>(threaded);
+  CHECK(m.mean_position_error_percent < 1.0);
+  CHECK(threaded.outputs.size() == runOn<estimator::FramesImu>(sequence()).outputs.size());
+}
