@@ -30,3 +30,7 @@ efio_target_warnings(efio_run)
 add_executable(efio_custom_estimator custom_estimator.cpp)
 target_link_libraries(efio_custom_estimator PRIVATE efio::core efio::sim)
 efio_target_warnings(efio_custom_estimator)
+
+add_executable(efio_eval efio_eval.cpp)
+target_link_libraries(efio_eval PRIVATE efio::core)
+efio_target_warnings(efio_eval)
