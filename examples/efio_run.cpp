@@ -72,24 +72,19 @@ struct Recorded {
   camera::Rig rig;
 };
 Recorded simulate(const Options& o) {
-  const double duration = o.sim_duration;
   sim::SimParams p;
-  p.trajectory.duration = duration;
+  p.trajectory.duration = o.sim_duration;
   p.scene = o.sim_scene;
   p.trajectory.kind = sim::motionFromString(o.sim_motion);
   p.illumination.hdr = o.sim_hdr;
   p.illumination.lights_off_start = o.lights_off_start;
   p.illumination.lights_off_duration = o.lights_off_duration;
   sim::SimSource s(p);
-  Recorded r{s.info(), {}, p.rig};
-  examples::Progress progress("simulating", duration);
-  while (auto b = s.next()) {
-    r.all.events.insert(r.all.events.end(), b->events.begin(), b->events.end());
-    r.all.imu.insert(r.all.imu.end(), b->imu.begin(), b->imu.end());
-    r.all.frames.insert(r.all.frames.end(), std::make_move_iterator(b->frames.begin()), std::make_move_iterator(b->frames.end()));
-    r.all.ground_truth.insert(r.all.ground_truth.end(), b->ground_truth.begin(), b->ground_truth.end());
-    if (!b->imu.empty()) progress.update(nsToSeconds(b->imu.back().t));
-  }
+  examples::Progress progress("simulating", o.sim_duration);
+  Recorded r{s.info(), readAll(s, [&](const Batch& b) {
+               if (!b.imu.empty()) progress.update(nsToSeconds(b.imu.back().t));
+             }),
+             p.rig};
   progress.finish(std::to_string(r.all.events.size()) + " events");
   return r;
 }

@@ -1,10 +1,15 @@
 #pragma once
-// Shared helpers for the tests: seeded random numbers and a scratch directory.
+// Shared helpers for the tests: seeded random numbers, a scratch directory, and running
+// a program as a user does.
+#include <array>
+#include <cstdio>
 #include <filesystem>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <Eigen/Core>
@@ -46,5 +51,23 @@ inline std::filesystem::path scratchDir(const std::string& name) {
 }
 
 inline std::string sourcePath(const std::string& relative) { return std::string(EFIO_SOURCE_DIR) + "/" + relative; }
+
+struct ProgramRun {
+  int status;          ///< exit status (-1: killed by a signal)
+  std::string output;  ///< stdout and stderr together
+};
+
+/// Runs a program with arguments through the shell, as a user would.
+inline ProgramRun runProgram(const std::string& program, const std::string& args) {
+  const std::string command = program + " " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) throw std::runtime_error("cannot run " + command);
+  ProgramRun r{0, ""};
+  std::array<char, 4096> buf;
+  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), pipe)) r.output.append(buf.data(), n);
+  const int status = pclose(pipe);
+  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
 
 }  // namespace efio::test

@@ -1,11 +1,8 @@
 // efio_run as a user runs it: the files it writes, and its errors.
 #include <catch2/catch.hpp>
 
-#include <array>
-#include <cstdio>
 #include <fstream>
 #include <sstream>
-#include <sys/wait.h>
 
 #include "efio/io/trajectory.hpp"
 #include "../test_helpers.hpp"
@@ -14,20 +11,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-  int status;
-  std::string output;
-};
-Run efioRun(const std::string& args) {
-  FILE* pipe = popen((std::string(EFIO_RUN_BIN) + " " + args + " 2>&1").c_str(), "r");
-  REQUIRE(pipe);
-  Run r{0, ""};
-  std::array<char, 4096> buf;
-  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), pipe)) r.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Run = efio::test::ProgramRun;
+Run efioRun(const std::string& args) { return efio::test::runProgram(EFIO_RUN_BIN, args); }
 std::string slurp(const fs::path& p) {
   std::ifstream in(p);
   std::stringstream s;

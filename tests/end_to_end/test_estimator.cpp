@@ -25,14 +25,7 @@ const Recorded& sequence() {
     sim::SimParams p;
     p.trajectory.duration = 5.0;
     sim::SimSource s(p);
-    Recorded x{s.info(), {}, p.rig};
-    while (auto b = s.next()) {
-      x.all.events.insert(x.all.events.end(), b->events.begin(), b->events.end());
-      x.all.imu.insert(x.all.imu.end(), b->imu.begin(), b->imu.end());
-      x.all.frames.insert(x.all.frames.end(), b->frames.begin(), b->frames.end());
-      x.all.ground_truth.insert(x.all.ground_truth.end(), b->ground_truth.begin(), b->ground_truth.end());
-    }
-    return x;
+    return Recorded{s.info(), readAll(s), p.rig};
   }();
   return r;
 }

@@ -30,18 +30,6 @@ inline Batch smallSequence() {
   return b;
 }
 
-/// Every batch of a source, concatenated.
-inline Batch readAll(Source& source) {
-  Batch all;
-  while (auto b = source.next()) {
-    all.events.insert(all.events.end(), b->events.begin(), b->events.end());
-    all.imu.insert(all.imu.end(), b->imu.begin(), b->imu.end());
-    all.frames.insert(all.frames.end(), b->frames.begin(), b->frames.end());
-    all.ground_truth.insert(all.ground_truth.end(), b->ground_truth.begin(), b->ground_truth.end());
-  }
-  return all;
-}
-
 /// The true camera motion of a simulated sequence: T_{C(t_ref)}_{C(t)}.
 struct SimMotion {
   const sim::SimSource* sim;

@@ -4,6 +4,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "efio/core/memory_source.hpp"
 #include "efio/plugins/ecd/ecd_source.hpp"
 #include "efio/plugins/ecd/ecd_writer.hpp"
 #include "efio/plugins/ecd/line_parsers.hpp"
@@ -11,7 +12,7 @@
 #include "fixtures.hpp"
 
 using efio::Batch;
-using efio::test::readAll;
+using efio::readAll;
 using efio::test::smallSequence;
 using efio::ecd::EcdSource;
 namespace fs = std::filesystem;

@@ -1,10 +1,7 @@
 // The command-line programs (efio_inspect, efio_render) as a user runs them: output and exit status.
 #include <catch2/catch.hpp>
 
-#include <array>
-#include <cstdio>
 #include <fstream>
-#include <sys/wait.h>
 
 #include "efio/plugins/ecd/ecd_writer.hpp"
 #include "../test_helpers.hpp"
@@ -13,25 +10,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-  int status;
-  std::string output;  // stdout and stderr
-};
+using Run = efio::test::ProgramRun;
 
-// Runs a program with arguments; its stdout and stderr together, and its exit status.
-Run run(const char* program, const std::string& args) {
-  const std::string command = std::string(program) + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  REQUIRE(pipe);
-  Run r{0, ""};
-  std::array<char, 4096> buf;
-  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), pipe)) r.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-Run inspect(const std::string& args) { return run(EFIO_INSPECT_BIN, args); }
-Run render(const std::string& args) { return run(EFIO_RENDER_BIN, args); }
+Run inspect(const std::string& args) { return efio::test::runProgram(EFIO_INSPECT_BIN, args); }
+Run render(const std::string& args) { return efio::test::runProgram(EFIO_RENDER_BIN, args); }
 
 fs::path sequenceWithGap() {
   const auto dir = efio::test::scratchDir("inspect");

@@ -4,6 +4,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "efio/core/memory_source.hpp"
 #include "efio/plugins/ecd/ecd_source.hpp"
 #include "efio/plugins/ecd/ecd_writer.hpp"
 #include "efio/plugins/rosbag/rosbag_source.hpp"
@@ -12,7 +13,7 @@
 #include "fixtures.hpp"
 
 using efio::Batch;
-using efio::test::readAll;
+using efio::readAll;
 using efio::test::smallSequence;
 using efio::bag::RosbagSource;
 using efio::bag::RosbagWriter;

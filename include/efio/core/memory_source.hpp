@@ -1,7 +1,8 @@
 #pragma once
 // A Source over measurements held in memory, delivered in time slices: for tests, and for
-// users who already hold their data.
+// users who already hold their data; and readAll, its inverse.
 #include <algorithm>
+#include <functional>
 #include <string>
 #include <utility>
 
@@ -57,5 +58,19 @@ class MemorySource final : public Source {
   Timestamp next_start_ = 0;
   std::size_t e_ = 0, i_ = 0, f_ = 0, g_ = 0;
 };
+
+/// Every batch of a source, concatenated in memory (to replay it, e.g. through a
+/// MemorySource). `each` sees every batch as it is read, for progress.
+inline Batch readAll(Source& source, const std::function<void(const Batch&)>& each = {}) {
+  Batch all;
+  while (auto b = source.next()) {
+    if (each) each(*b);
+    all.events.insert(all.events.end(), b->events.begin(), b->events.end());
+    all.imu.insert(all.imu.end(), b->imu.begin(), b->imu.end());
+    all.frames.insert(all.frames.end(), std::make_move_iterator(b->frames.begin()), std::make_move_iterator(b->frames.end()));
+    all.ground_truth.insert(all.ground_truth.end(), b->ground_truth.begin(), b->ground_truth.end());
+  }
+  return all;
+}
 
 }  // namespace efio

@@ -120,7 +120,7 @@ class Estimator {
   Estimator(const camera::Rig& rig, ParamsType params = {})
       : rig_(rig), p_(params), init_(rig.imu, params.init), window_(params.window), depth_(params.depth),
         renderer_(rig.camera(camera::kEventCamera).camera, params.event_frame), gate_(params.still_events),
-        events_(std::max<std::size_t>(4 * 15000, 1'000'000)) {
+        events_(kEventBufferCapacity) {
     makeFrontends();
   }
   ~Estimator() {
@@ -151,8 +151,7 @@ class Estimator {
     if (p_.backend_thread) {
       job_ = std::async(std::launch::async, [this, w = std::move(w)]() mutable { return optimize(std::move(w)); });
     } else {
-      pending_ = optimize(std::move(w));
-      out.push_back(finish(*pending_));
+      out.push_back(finish(optimize(std::move(w))));
     }
     return out;
   }
@@ -192,6 +191,10 @@ class Estimator {
     std::map<std::uint64_t, Eigen::Vector3d> landmarks;
     imu::NavState state;
   };
+
+  // Events kept: enough for any N-event window and the 20 ms of the no-motion detector
+  // at well over the DAVIS's sustained rates.
+  static constexpr std::size_t kEventBufferCapacity = 1'000'000;
 
   using Clock = std::chrono::steady_clock;
   static double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -309,7 +312,10 @@ class Estimator {
         frames_frontend_->process(w.index, b.frame->image, T_W_C);
         w.times.frames_frontend = since(t0);
         // Still when the events say so (the paper's detector) or the frames do.
-        w.still = w.still || medianMotion(*frames_frontend_, w.index, T_W_C) < p_.still_frames_px;
+        if (prev_frame_T_W_C_)
+          w.still = w.still || medianMotion(*frames_frontend_, w.index, T_W_C.so3().inverse() * prev_frame_T_W_C_->so3()) <
+                                   p_.still_frames_px;
+        prev_frame_T_W_C_ = T_W_C;
       }
       w.tracks_frames = frames_frontend_->tracks().size();
     }
@@ -327,20 +333,16 @@ class Estimator {
 
   // Median image motion of the tracks between their last two observations, after removing
   // the predicted rotation between the frames (px): what translation moves the features.
-  double medianMotion(const Frontend& f, std::size_t frame, const SE3& T_W_C) {
+  static double medianMotion(const Frontend& f, std::size_t frame, const SO3& R_curr_prev) {
     const auto& cam = f.camera();
     std::vector<double> d;
-    if (prev_frame_T_W_C_) {
-      const SO3 R_curr_prev = T_W_C.so3().inverse() * prev_frame_T_W_C_->so3();
-      for (const auto& t : f.tracks()) {
-        if (t.history.size() < 2 || t.history.back().frame != frame) continue;
-        const auto& before = t.history[t.history.size() - 2];
-        if (before.frame + 1 != frame) continue;
-        const auto px = cam.project(R_curr_prev * cam.backProject(before.px.template cast<double>()));
-        if (px) d.push_back((*px - t.history.back().px.template cast<double>()).norm());
-      }
+    for (const auto& t : f.tracks()) {
+      if (t.history.size() < 2 || t.history.back().frame != frame) continue;
+      const auto& before = t.history[t.history.size() - 2];
+      if (before.frame + 1 != frame) continue;
+      const auto px = cam.project(R_curr_prev * cam.backProject(before.px.template cast<double>()));
+      if (px) d.push_back((*px - t.history.back().px.template cast<double>()).norm());
     }
-    prev_frame_T_W_C_ = T_W_C;
     if (d.size() < 10) return 1e9;  // too few to tell
     std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
     return d[d.size() / 2];
@@ -384,14 +386,15 @@ class Estimator {
     const backend::OptimizationReport report = backend_->optimize();
     Result r;
     auto s = backend_->state(w.index);
-    r.output.status = TrackingStatus::Tracking;
     if (!report.usable || !s || !sane(*s)) {  // diverged: restart the window at the prediction
       ++stats_.reinitializations;
       r.output.status = TrackingStatus::Reinitialized;
-      imu::NavState restart = w.predicted;
-      if (!sane(restart)) restart = *state_;
-      restart.t = w.index == 0 ? restart.t : w.t;
-      if (!sane(restart)) restart.v_W.setZero(), restart.bias = {};
+      imu::NavState restart = sane(w.predicted) ? w.predicted : *state_;
+      restart.t = w.t;
+      if (!sane(restart)) {  // the last estimate too: keep only its pose
+        restart.v_W.setZero();
+        restart.bias = {};
+      }
       backend_ = std::make_unique<Backend>(rig_, p_.backend);
       backend_->addFrame(w.index, restart, std::nullopt, true, w.still);
       s = restart;
@@ -426,8 +429,7 @@ class Estimator {
   }
 
   Output collect() {
-    pending_ = job_.get();
-    return finish(*pending_);
+    return finish(job_.get());
   }
 
   // Applies a backend result: the state for the next prediction, refined poses and
@@ -471,7 +473,6 @@ class Estimator {
   std::vector<events::LandmarkInView> in_view_;
   cv::Mat event_frame_, event_image_;
   std::future<Result> job_;
-  std::optional<Result> pending_;
   Stats stats_;
 };
 

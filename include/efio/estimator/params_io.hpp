@@ -3,6 +3,7 @@
 // its default by `efio_run --print-params`, overridden from a YAML file by `--params`.
 // The YAML may be flat (`backend.frames: 5`) or nested (`backend: {frames: 5}`); an
 // unknown name is an error naming it, never silently ignored.
+#include <algorithm>
 #include <functional>
 #include <ostream>
 #include <string>
