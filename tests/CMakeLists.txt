@@ -55,8 +55,9 @@ efio_target_warnings(efio_e2e_tests)
 catch_discover_tests(efio_e2e_tests PROPERTIES LABELS e2e)
 if(EFIO_BUILD_EXAMPLES)
   target_sources(efio_e2e_tests PRIVATE end_to_end/test_efio_run.cpp)
-  target_compile_definitions(efio_e2e_tests PRIVATE EFIO_RUN_BIN="$<TARGET_FILE:efio_run>")
-  add_dependencies(efio_e2e_tests efio_run)
+  target_link_libraries(efio_e2e_tests PRIVATE efio::ecd)
+  target_compile_definitions(efio_e2e_tests PRIVATE EFIO_RUN_BIN="$<TARGET_FILE:efio_run>" EFIO_EVAL_BIN="$<TARGET_FILE:efio_eval>")
+  add_dependencies(efio_e2e_tests efio_run efio_eval)
 endif()
 
 # The installed package works for an outside project (tests/consumer).

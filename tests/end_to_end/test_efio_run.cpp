@@ -4,7 +4,11 @@
 #include <fstream>
 #include <sstream>
 
+#include "efio/core/memory_source.hpp"
+#include "efio/io/calibration.hpp"
 #include "efio/io/trajectory.hpp"
+#include "efio/plugins/ecd/ecd_writer.hpp"
+#include "efio/plugins/sim/simulator.hpp"
 #include "../test_helpers.hpp"
 
 namespace fs = std::filesystem;
@@ -13,6 +17,35 @@ namespace {
 
 using Run = efio::test::ProgramRun;
 Run efioRun(const std::string& args) { return efio::test::runProgram(EFIO_RUN_BIN, args); }
+
+// The number after `"key": ` in a JSON text.
+double jsonNumber(const std::string& json, const std::string& key) {
+  const auto at = json.find("\"" + key + "\": ");
+  REQUIRE(at != std::string::npos);
+  return std::stod(json.substr(at + key.size() + 4));
+}
+
+// An ECD folder of `batch` with an ECD calib.txt of the DAVIS 240 (240x180).
+fs::path ecdFolder(const std::string& name, const efio::Batch& batch) {
+  const fs::path dir = efio::test::scratchDir(name);
+  efio::ecd::EcdWriter w(dir);
+  w.write(batch);
+  w.close();
+  std::ofstream(dir / "calib.txt") << "199.0 199.0 120.0 90.0 0 0 0 0\n";
+  return dir;
+}
+
+// A tiny recording: 0.1 s of IMU at rest, events and 2 frames of the given size.
+efio::Batch tinyRecording(int width, int height, bool imu) {
+  efio::Batch b;
+  for (int i = 0; i <= 100; ++i) {
+    const efio::Timestamp t = 1'000'000'000 + i * 1'000'000LL;
+    if (imu) b.imu.push_back({t, Eigen::Vector3d(0, 0, 9.81), Eigen::Vector3d::Zero()});
+    b.events.push_back({t, static_cast<std::uint16_t>(i % width), 7, true});
+  }
+  for (int k = 0; k < 2; ++k) b.frames.push_back({1'000'000'000 + k * 50'000'000LL, cv::Mat(height, width, CV_8UC1, cv::Scalar(80)), {}});
+  return b;
+}
 std::string slurp(const fs::path& p) {
   std::ifstream in(p);
   std::stringstream s;
@@ -35,13 +68,62 @@ TEST_CASE("efio_run on the built-in sequence writes every report file, consisten
   const auto trajectory = efio::io::readTrajectory((d / "trajectory.txt").string());
   const std::string metrics = slurp(d / "metrics.json");
   // metrics.json counts the poses of trajectory.txt within the ground truth's span.
-  const auto at = metrics.find("\"poses\": ");
-  REQUIRE(at != std::string::npos);
-  const std::size_t poses = std::stoul(metrics.substr(at + 9));
+  const auto poses = static_cast<std::size_t>(jsonNumber(metrics, "poses"));
   CHECK(poses <= trajectory.size());
   CHECK(poses + 2 >= trajectory.size());
   CHECK(slurp(d / "timing.json").find("\"frames\": " + std::to_string(trajectory.size()) + ",") != std::string::npos);
   CHECK(slurp(d / "eval_cfg.yaml").find("align_type: se3") != std::string::npos);
+  // efio_eval on the files efio_run wrote gives efio_run's numbers.
+  const Run e = efio::test::runProgram(EFIO_EVAL_BIN, (d / "stamped_groundtruth.txt").string() + " " + (d / "trajectory.txt").string());
+  INFO(e.output);
+  REQUIRE(e.status == 0);
+  const auto line = e.output.find("mean_position_error_percent ");
+  REQUIRE(line != std::string::npos);
+  CHECK(std::stod(e.output.substr(line + 28)) == Approx(jsonNumber(metrics, "mean_position_error_percent")).epsilon(1e-3));
+}
+
+TEST_CASE("efio_run on an ECD folder without ground truth writes the trajectory and says so once", "[e2e][programs]") {
+  efio::sim::SimParams p;
+  p.trajectory.duration = 4.0;
+  efio::sim::SimSource sim(p);
+  efio::Batch all = efio::readAll(sim);
+  all.ground_truth.clear();
+  const fs::path dir = efio::test::scratchDir("efio_run_no_gt");
+  {
+    efio::ecd::EcdWriter w(dir / "data");
+    w.write(all);
+    w.close();
+  }
+  efio::io::writeKalibrRig((dir / "data" / "camchain-imucam.yaml").string(), (dir / "data" / "imu.yaml").string(), p.rig);
+  const Run r = efioRun("--dataset " + (dir / "data").string() + " --mode fi --out " + (dir / "out").string());
+  INFO(r.output);
+  REQUIRE(r.status == 0);
+  const std::string said = "efio_run: " + (dir / "data").string() + " has no ground truth: trajectory written, metrics omitted\n";
+  const auto first = r.output.find(said);
+  CHECK(first != std::string::npos);
+  CHECK(r.output.find(said, first + 1) == std::string::npos);
+  CHECK(efio::io::readTrajectory((dir / "out" / "fi" / "trajectory.txt").string()).size() > 50);
+  CHECK(fs::exists(dir / "out" / "fi" / "timing.json"));
+  CHECK(!fs::exists(dir / "out" / "fi" / "metrics.json"));
+}
+
+TEST_CASE("efio_run stops with one line on a calibration of another size or a missing IMU stream", "[e2e][programs]") {
+  {
+    const fs::path dir = ecdFolder("efio_run_size", tinyRecording(346, 260, true));
+    const Run r = efioRun("--dataset " + dir.string() + " --mode fi");
+    CHECK(r.status == 1);
+    const std::string said = "efio_run: " + dir.string() + ": the sensor is 346x260 but the calibration of camera 'cam0' is 240x180\n";
+    CHECK(r.output.size() >= said.size());
+    CHECK(r.output.substr(r.output.size() - std::min(r.output.size(), said.size())) == said);  // after the rig's warnings
+  }
+  {
+    const fs::path dir = ecdFolder("efio_run_no_imu", tinyRecording(240, 180, false));
+    fs::remove(dir / "imu.txt");  // the writer leaves an empty one: the stream is missing altogether
+    const Run r = efioRun("--dataset " + dir.string() + " --mode fi");
+    CHECK(r.status == 1);
+    const std::string said = "efio_run: " + dir.string() + ": no IMU stream (mode fi needs one)\n";
+    CHECK(r.output.substr(r.output.size() - std::min(r.output.size(), said.size())) == said);
+  }
 }
 
 TEST_CASE("efio_run stops with one clear line on bad input", "[e2e][programs]") {
