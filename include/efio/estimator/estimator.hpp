@@ -62,7 +62,12 @@ struct Params {
   features::KeyframeSelector::Params keyframes{};
   imu::StaticInitParams init{};
   events::EventRateGate::Params still_events{};  ///< the paper's no-motion detector
-  double still_frames_px = 0.2;  ///< median frame-to-frame track motion, rotation removed, below this: still
+  /// Still, from the frames (configurations without events): the median track motion over
+  /// the last `still_frames_count` frames, rotation removed, below `still_frames_px`. Over
+  /// half a second a hovering camera goes nowhere, while one slow frame of a moving camera
+  /// (a turnaround) is followed by large motion.
+  double still_frames_px = 0.5;
+  std::size_t still_frames_count = 12;
   double max_speed = 30.0;       ///< m/s; beyond it the estimate is reset
   double max_gyro_bias = 0.5;    ///< rad/s
   double max_acc_bias = 2.0;     ///< m/s²
@@ -312,10 +317,16 @@ class Estimator {
         frames_frontend_->process(w.index, b.frame->image, T_W_C);
         w.times.frames_frontend = since(t0);
         // Still when the events say so (the paper's detector) or the frames do.
-        if (prev_frame_T_W_C_)
-          w.still = w.still || medianMotion(*frames_frontend_, w.index, T_W_C.so3().inverse() * prev_frame_T_W_C_->so3()) <
-                                   p_.still_frames_px;
-        prev_frame_T_W_C_ = T_W_C;
+        // Without events, the frames tell stillness (with events, the paper's event-rate
+        // gate alone: a false zero-velocity prior while moving slowly is far costlier than
+        // a missed one — on the simulated boxes, frame-based tests that caught the hover
+        // also made the 6-DoF run diverge).
+        frame_poses_.emplace_back(w.index, T_W_C);
+        if (frame_poses_.size() > p_.still_frames_count + 1) frame_poses_.pop_front();
+        if (!C::use_events && frame_poses_.size() == p_.still_frames_count + 1) {
+          const auto& [then, T_W_then] = frame_poses_.front();
+          w.still = medianMotion(*frames_frontend_, then, w.index, T_W_C.so3().inverse() * T_W_then.so3()) < p_.still_frames_px;
+        }
       }
       w.tracks_frames = frames_frontend_->tracks().size();
     }
@@ -331,16 +342,16 @@ class Estimator {
     collectTracks(frames_frontend_.get(), 1);
   }
 
-  // Median image motion of the tracks between their last two observations, after removing
-  // the predicted rotation between the frames (px): what translation moves the features.
-  static double medianMotion(const Frontend& f, std::size_t frame, const SO3& R_curr_prev) {
+  // Median image motion of the tracks from frame `then` to `frame`, after removing the
+  // predicted rotation between them (px): what translation moved the features.
+  static double medianMotion(const Frontend& f, std::size_t then, std::size_t frame, const SO3& R_frame_then) {
     const auto& cam = f.camera();
     std::vector<double> d;
     for (const auto& t : f.tracks()) {
-      if (t.history.size() < 2 || t.history.back().frame != frame) continue;
-      const auto& before = t.history[t.history.size() - 2];
-      if (before.frame + 1 != frame) continue;
-      const auto px = cam.project(R_curr_prev * cam.backProject(before.px.template cast<double>()));
+      if (t.history.empty() || t.history.back().frame != frame) continue;
+      const auto before = std::find_if(t.history.begin(), t.history.end(), [then](const auto& o) { return o.frame == then; });
+      if (before == t.history.end()) continue;
+      const auto px = cam.project(R_frame_then * cam.backProject(before->px.template cast<double>()));
       if (px) d.push_back((*px - t.history.back().px.template cast<double>()).norm());
     }
     if (d.size() < 10) return 1e9;  // too few to tell
@@ -469,7 +480,7 @@ class Estimator {
   std::deque<imu::NavState> history_;   // recent estimates, for the event windows' motion
   std::map<std::uint64_t, Eigen::Vector3d> landmarks_;  // the backend's, for the depth
   std::map<std::uint64_t, Eigen::Vector2f> keyframe_px_;
-  std::optional<SE3> prev_frame_T_W_C_;  // the previous standard frame's predicted pose
+  std::deque<std::pair<std::size_t, SE3>> frame_poses_;  // the last standard frames' predicted poses
   std::vector<events::LandmarkInView> in_view_;
   cv::Mat event_frame_, event_image_;
   std::future<Result> job_;

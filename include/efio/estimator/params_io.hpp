@@ -79,7 +79,8 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("init.window", &p.init.window, "s of still data for static initialisation");
   add("still.window", &p.still_events.window, "s, event-rate window of the no-motion detector");
   add("still.min_rate", &p.still_events.min_rate, "events/s; below it the sensor is still");
-  add("still.frames_px", &p.still_frames_px, "px, median frame motion (rotation removed) below it: still");
+  add("still.frames_px", &p.still_frames_px, "px; without events, still when the median track motion (rotation removed) over frames_count frames is below");
+  add("still.frames_count", &p.still_frames_count, "frames over which the frames' still test measures motion");
   add("max_speed", &p.max_speed, "m/s; a faster estimate is reset");
   add("backend_thread", &p.backend_thread, "run the backend on its own thread");
   return t;
