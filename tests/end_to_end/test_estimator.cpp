@@ -20,14 +20,39 @@ struct Recorded {
   camera::Rig rig;
 };
 
+Recorded simulate(sim::MotionKind kind, double duration) {
+  sim::SimParams p;
+  p.trajectory.kind = kind;
+  p.trajectory.duration = duration;
+  sim::SimSource s(p);
+  return Recorded{s.info(), readAll(s), p.rig};
+}
+
 const Recorded& sequence() {
-  static const Recorded r = [] {
-    sim::SimParams p;
-    p.trajectory.duration = 5.0;
-    sim::SimSource s(p);
-    return Recorded{s.info(), readAll(s), p.rig};
-  }();
+  static const Recorded r = simulate(sim::MotionKind::SixDof, 5.0);
   return r;
+}
+
+// How far the estimate moved from its first pose, against how far the truth did (the
+// first orientations aligned): the drift of a hover, without an alignment that ~2 mm of
+// motion could not determine.
+double worstDrift(const estimator::RunResult& r) {
+  const StampedPose& first = r.estimate.front();
+  const auto gt0 = eval::interpolateAt(r.ground_truth, first.t);
+  REQUIRE(gt0);
+  const SO3 R_est_gt = first.pose.so3() * gt0->so3().inverse();
+  double worst = 0;
+  std::size_t compared = 0;
+  for (const auto& e : r.estimate) {
+    const auto gt = eval::interpolateAt(r.ground_truth, e.t);
+    if (!gt) continue;  // past the end of the ground truth
+    ++compared;
+    const Eigen::Vector3d moved = e.pose.translation() - first.pose.translation();
+    const Eigen::Vector3d truth = R_est_gt * (gt->translation() - gt0->translation());
+    worst = std::max(worst, (moved - truth).norm());
+  }
+  CHECK(compared + 2 >= r.estimate.size());
+  return worst;
 }
 
 template <class C>
@@ -86,4 +111,18 @@ TEST_CASE("with the backend on its own thread every frame still gets an estimate
   const auto m = accuracy<estimator::EventsFramesImu>(threaded);
   CHECK(m.mean_position_error_percent < 1.0);
   CHECK(threaded.outputs.size() == runOn<estimator::FramesImu>(sequence()).outputs.size());
+}
+
+// No parallax, so no landmarks: without the hold prior the IMU alone drifted 27 cm in
+// 12 s (events, frames and IMU). Measured with it: 3.0 mm.
+TEST_CASE("a hovering camera drifts less than 1 cm in 10 s with events, frames and IMU", "[e2e][estimator]") {
+  const Recorded hover = simulate(sim::MotionKind::Hover, 10.0);
+  const auto r = runOn<estimator::EventsFramesImu>(hover);
+  REQUIRE(r.estimate.size() > 150);
+  CHECK(r.stats.reinitializations == 0);
+  const double drift = worstDrift(r);
+  INFO("worst drift " << drift * 1e3 << " mm");
+  CHECK(drift < 0.01);
+  const auto held = std::count_if(r.outputs.begin(), r.outputs.end(), [](const auto& o) { return o.hold; });
+  CHECK(held > static_cast<std::ptrdiff_t>(r.outputs.size() / 2));
 }

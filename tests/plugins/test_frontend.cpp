@@ -232,3 +232,27 @@ TEST_CASE("keyframes: on lost tracks or large parallax", "[frontend]") {
   CHECK(k.isKeyframe(50, 100, 5.0));
   CHECK(k.isKeyframe(90, 100, 20.0));
 }
+
+TEST_CASE("the interpolated rotation warp matches the exact per-pixel map within 0.05 px", "[frontend]") {
+  const efio::camera::Camera camera = efio::sim::SimParams{}.rig.camera(0).camera;  // the DAVIS 240C's lens
+  efio::features::RotationWarp warp(camera);
+  const cv::Mat image(camera.height(), camera.width(), CV_8U, cv::Scalar(0));
+  for (const Eigen::Vector3d axis : {Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d(0, -0.07, 0.07), Eigen::Vector3d(0.02, 0.05, -0.08)}) {
+    const efio::SO3 R = efio::SO3::exp(axis);
+    warp.apply(image, R);
+    double worst = 0;
+    int compared = 0;
+    for (int v = 0; v < camera.height(); ++v)
+      for (int u = 0; u < camera.width(); ++u) {
+        const auto exact = camera.project(R * camera.backProject(Eigen::Vector2d(u, v)));
+        REQUIRE(exact);
+        const Eigen::Vector2d got(warp.mapX().at<float>(v, u), warp.mapY().at<float>(v, u));
+        if (!camera.isInside(*exact)) continue;  // black either way
+        worst = std::max(worst, (got - *exact).norm());
+        ++compared;
+      }
+    INFO("rotation " << axis.transpose() << ": worst map error " << worst << " px over " << compared << " pixels");
+    CHECK(compared > camera.width() * camera.height() / 2);
+    CHECK(worst < 0.05);
+  }
+}

@@ -6,12 +6,30 @@
 
 #include <catch2/catch.hpp>
 
+#include <functional>
 #include <random>
 
 #include "efio/plugins/sim/simulator.hpp"
 
-TEST_CASE("the sliding window with IMU and reprojection factors follows the true motion", "[backend][sim]") {
+namespace {
+
+struct Setup {
+  efio::sim::MotionKind motion = efio::sim::MotionKind::SixDof;
+  bool landmarks = true;
+  Eigen::Vector3d acc_bias_error = Eigen::Vector3d::Zero();  ///< in the initial state
+  /// The hold position given with a frame (none: no hold prior), from the true position.
+  std::function<std::optional<Eigen::Vector3d>(const Eigen::Vector3d&)> hold;
+};
+
+struct Outcome {
+  double worst_window = 0, worst_imu = 0;  ///< position error, m
+  std::size_t frames_in_window = 0;
+};
+
+// 3 s with 40 ms frames: the window against dead reckoning from the same start.
+Outcome runWindow(const Setup& setup) {
   efio::sim::SimParams p;
+  p.trajectory.kind = setup.motion;
   p.trajectory.static_duration = 0.3;
   p.trajectory.ramp_duration = 0.3;
   p.trajectory.duration = 3.0;
@@ -31,11 +49,10 @@ TEST_CASE("the sliding window with IMU and reprojection factors follows the true
 
   std::mt19937_64 rng(4);
   std::normal_distribution<double> n(0.0, 1.0);
-  efio::backend::SlidingWindowParams wp;
-  efio::backend::CeresSlidingWindow window(rig, wp);
+  efio::backend::CeresSlidingWindow window(rig, efio::backend::SlidingWindowParams{});
   const efio::Duration period = efio::milliseconds(40);
   efio::imu::NavState dead_reckoning;  // IMU alone, from the same start
-  double worst_window = 0, worst_imu = 0;
+  Outcome out;
   std::optional<efio::imu::NavState> last;
   for (std::size_t k = 0;; ++k) {
     const efio::Timestamp t = efio::milliseconds(300) + static_cast<efio::Timestamp>(k) * period;
@@ -48,7 +65,7 @@ TEST_CASE("the sliding window with IMU and reprojection factors follows the true
       initial.T_W_B = truth.T_W_B;
       initial.v_W = truth.v_W;
       initial.bias.gyro = sim.gyroBias();
-      initial.bias.acc = sim.accBias();
+      initial.bias.acc = sim.accBias() + setup.acc_bias_error;
       dead_reckoning = initial;
     } else {
       std::vector<efio::ImuSample> segment;
@@ -58,9 +75,11 @@ TEST_CASE("the sliding window with IMU and reprojection factors follows the true
       initial = efio::imu::predict(*last, *pi);
       dead_reckoning = efio::imu::propagate(dead_reckoning, segment);
     }
-    window.addFrame(k, initial, pi, k % 4 == 0);
+    efio::backend::MotionHint hint;
+    if (setup.hold) hint.hold = setup.hold(truth.T_W_B.translation());
+    window.addFrame(k, initial, pi, k % 4 == 0, hint);
     const efio::SE3 T_C_W = (truth.T_W_B * cam.T_B_C).inverse();
-    for (std::size_t j = 0; j < points.size(); ++j) {
+    for (std::size_t j = 0; setup.landmarks && j < points.size(); ++j) {
       const auto px = cam.camera.project(T_C_W * points[j]);
       if (!px || !cam.camera.isInside(*px, 4.0)) continue;
       window.addObservation(k, 1, j, *px + 0.5 * Eigen::Vector2d(n(rng), n(rng)));
@@ -70,11 +89,44 @@ TEST_CASE("the sliding window with IMU and reprojection factors follows the true
     REQUIRE(summary.usable);
     last = window.state(k);
     REQUIRE(last);
-    worst_window = std::max(worst_window, (last->T_W_B.translation() - truth.T_W_B.translation()).norm());
-    worst_imu = std::max(worst_imu, (dead_reckoning.T_W_B.translation() - truth.T_W_B.translation()).norm());
+    out.worst_window = std::max(out.worst_window, (last->T_W_B.translation() - truth.T_W_B.translation()).norm());
+    out.worst_imu = std::max(out.worst_imu, (dead_reckoning.T_W_B.translation() - truth.T_W_B.translation()).norm());
   }
-  INFO("worst position error: window " << worst_window << " m, IMU alone " << worst_imu << " m");
-  CHECK(worst_window < 0.02);
-  CHECK(worst_window < 0.5 * worst_imu);
-  CHECK(window.frameIds().size() <= 3 + 5);
+  out.frames_in_window = window.frameIds().size();
+  INFO("worst position error: window " << out.worst_window << " m, IMU alone " << out.worst_imu << " m");
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("the sliding window with IMU and reprojection factors follows the true motion", "[backend][sim]") {
+  const Outcome o = runWindow({});
+  CHECK(o.worst_window < 0.02);
+  CHECK(o.worst_window < 0.5 * o.worst_imu);
+  CHECK(o.frames_in_window <= 3 + 5);
+}
+
+TEST_CASE("the hold prior keeps a hovering body in place where the IMU alone drifts", "[backend][sim]") {
+  Setup s;
+  s.motion = efio::sim::MotionKind::Hover;
+  s.landmarks = false;  // no parallax, no landmarks
+  s.acc_bias_error = {0.05, -0.03, 0.02};
+  s.hold = [start = std::optional<Eigen::Vector3d>()](const Eigen::Vector3d& p) mutable {
+    if (!start) start = p;  // where the hover began
+    return start;
+  };
+  const Outcome held = runWindow(s);
+  s.hold = nullptr;
+  const Outcome free = runWindow(s);
+  INFO("hover, worst position error: held " << held.worst_window << " m, free " << free.worst_window << " m");
+  CHECK(held.worst_window < 0.01);  // the vibration is 2 mm
+  CHECK(free.worst_window > 0.05);  // 0.06 m/s² of bias error over 2.6 s
+}
+
+TEST_CASE("a mistaken hold gives way to the landmarks", "[backend][sim]") {
+  Setup s;
+  s.hold = [](const Eigen::Vector3d& p) { return Eigen::Vector3d(p + Eigen::Vector3d(0.3, 0, 0)); };
+  const Outcome o = runWindow(s);
+  INFO("worst position error " << o.worst_window << " m with every hold 0.3 m off");
+  CHECK(o.worst_window < 0.02);
 }

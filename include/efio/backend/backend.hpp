@@ -23,13 +23,23 @@ struct OptimizationReport {
   std::size_t reprojections = 0;  ///< visual residuals in the problem
 };
 
+/// What the estimator knows of the sensor's motion at a frame, beyond the IMU.
+struct MotionHint {
+  /// Not moving (the paper's no-motion detector): a strong zero-velocity prior.
+  bool still = false;
+  /// Barely moving (the tracks showed no parallax over the last frames, as when hovering):
+  /// the body stays near this position, W. A robust prior that gives way when the rest of
+  /// the problem disagrees (a slow motion mistaken for a hover).
+  std::optional<Eigen::Vector3d> hold;
+};
+
 template <class B>
 concept Backend = requires(B b, const B cb, std::size_t frame, const imu::NavState& state,
-                           std::optional<imu::Preintegration> imu, bool flag, int sensor, std::uint64_t landmark,
+                           std::optional<imu::Preintegration> imu, bool flag, const MotionHint& hint, int sensor, std::uint64_t landmark,
                            const Eigen::Vector2d& px, const Eigen::Vector3d& p_W) {
   typename B::Params;
   requires std::constructible_from<B, const camera::Rig&, typename B::Params>;
-  b.addFrame(frame, state, imu, flag, flag);
+  b.addFrame(frame, state, imu, flag, hint);
   b.addObservation(frame, sensor, landmark, px);
   b.setLandmark(landmark, p_W);
   { cb.hasLandmark(landmark) } -> std::same_as<bool>;

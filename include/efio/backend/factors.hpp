@@ -6,9 +6,11 @@
 //   pose   [qx qy qz qw px py pz]  T_W_B (Eigen quaternion order), manifold poseManifold()
 //   speed  [vx vy vz bgx bgy bgz bax bay baz]  v_W and the biases
 //   point  [x y z]  a landmark in W
-// Jacobians by automatic differentiation (exact), checked against numerical differences
-// on the manifold in tests/backend.
+// Jacobians by automatic differentiation (exact), the reprojection's analytic, all checked
+// against numerical differences on the manifold in tests/backend.
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/jet.h>
+#include <ceres/sized_cost_function.h>
 #include <ceres/manifold.h>
 #include <ceres/product_manifold.h>
 #include <ceres/rotation.h>
@@ -111,40 +113,74 @@ class ImuFactor {
 };
 
 /// The reprojection error of a landmark in one camera of the rig: z − π(T_C_B T_B_W p_W),
-/// whitened by 1/σ (pixels), per sensor.
-class ReprojectionFactor {
+/// whitened by 1/σ (pixels), per sensor. The most numerous residual, so its Jacobians are
+/// analytic (automatic differentiation made it most of the backend's time): with the
+/// left perturbation R_W_B ← exp(δ) R_W_B,
+///   ∂p_B/∂δ = R_W_Bᵀ [p_W − t_W_B]×,  ∂p_B/∂t_W_B = −R_W_Bᵀ,  ∂p_B/∂p_W = R_W_Bᵀ,
+/// and the distortion's 2×2 Jacobian by dual numbers. Ceres's quaternion manifold
+/// perturbs on the left too, by the rotation exp(2δ) (its quaternion is [cos|δ|,
+/// sin|δ| δ/|δ|]), with a plus-Jacobian P (4×3) that is orthonormal at unit quaternions:
+/// the ambient Jacobian 2 J_δ Pᵀ gives the tangent Jacobian 2 J_δ.
+class ReprojectionFactor final : public ceres::SizedCostFunction<2, 7, 3> {
  public:
   ReprojectionFactor(const camera::Camera& camera, const SE3& T_B_C, const Eigen::Vector2d& observed, double sigma_px)
-      : camera_(camera), T_C_B_(T_B_C.inverse()), z_(observed), inv_sigma_(1.0 / sigma_px) {}
+      : camera_(camera), R_C_B_(T_B_C.so3().inverse().matrix()), t_C_B_(T_B_C.inverse().translation()), z_(observed),
+        inv_sigma_(1.0 / sigma_px) {}
 
-  template <class T>
-  bool operator()(const T* pose, const T* point, T* residual) const {
-    using V3 = Eigen::Matrix<T, 3, 1>;
-    const Eigen::Map<const Eigen::Quaternion<T>> q_W_B(pose);
-    const Eigen::Map<const V3> p_W_B(pose + 4), p_W(point);
-    const V3 p_B = q_W_B.conjugate() * (p_W - p_W_B);
-    const V3 p_C = T_C_B_.quaternion().cast<T>() * p_B + T_C_B_.translation().cast<T>();
+  bool Evaluate(double const* const* parameters, double* residual, double** jacobians) const override {
+    const double* pose = parameters[0];
+    const Eigen::Quaterniond q_W_B(pose[3], pose[0], pose[1], pose[2]);
+    const Eigen::Map<const Eigen::Vector3d> t_W_B(pose + 4), p_W(parameters[1]);
+    const Eigen::Matrix3d R_B_W = q_W_B.toRotationMatrix().transpose();
+    const Eigen::Vector3d d = p_W - t_W_B;
+    const Eigen::Vector3d p_C = R_C_B_ * (R_B_W * d) + t_C_B_;
     // Behind the camera: a large constant residual, so the robust loss discards it.
-    if (!(p_C.z() > T(1e-6))) {
-      residual[0] = residual[1] = T(1e3);
+    if (!(p_C.z() > 1e-6)) {
+      residual[0] = residual[1] = 1e3;
+      if (jacobians)
+        for (int b = 0; b < 2; ++b)
+          if (jacobians[b]) std::fill(jacobians[b], jacobians[b] + 2 * (b == 0 ? 7 : 3), 0.0);
       return true;
     }
-    T xd, yd;
-    camera::distortPoint(camera_.distortion(), T(p_C.x() / p_C.z()), T(p_C.y() / p_C.z()), xd, yd);
-    residual[0] = (T(z_.x()) - (T(camera_.fx()) * xd + T(camera_.cx()))) * T(inv_sigma_);
-    residual[1] = (T(z_.y()) - (T(camera_.fy()) * yd + T(camera_.cy()))) * T(inv_sigma_);
+    using Dual = ceres::Jet<double, 2>;
+    Dual xd, yd;
+    camera::distortPoint(camera_.distortion(), Dual(p_C.x() / p_C.z(), 0), Dual(p_C.y() / p_C.z(), 1), xd, yd);
+    residual[0] = (z_.x() - (camera_.fx() * xd.a + camera_.cx())) * inv_sigma_;
+    residual[1] = (z_.y() - (camera_.fy() * yd.a + camera_.cy())) * inv_sigma_;
+    if (!jacobians) return true;
+    // ∂r/∂p_C = −(1/σ) diag(f) D ∂(x/z, y/z)/∂p_C
+    Eigen::Matrix2d D;
+    D << camera_.fx() * xd.v[0], camera_.fx() * xd.v[1], camera_.fy() * yd.v[0], camera_.fy() * yd.v[1];
+    const double iz = 1.0 / p_C.z();
+    Eigen::Matrix<double, 2, 3> dn;
+    dn << iz, 0, -p_C.x() * iz * iz, 0, iz, -p_C.y() * iz * iz;
+    const Eigen::Matrix<double, 2, 3> dr_dpB = -inv_sigma_ * D * dn * R_C_B_;
+    if (jacobians[0]) {
+      Eigen::Map<Eigen::Matrix<double, 2, 7, Eigen::RowMajor>> J(jacobians[0]);
+      Eigen::Matrix3d skew;
+      skew << 0, -d.z(), d.y(), d.z(), 0, -d.x(), -d.y(), d.x(), 0;
+      const Eigen::Matrix<double, 2, 3> J_delta = dr_dpB * R_B_W * skew;
+      Eigen::Matrix<double, 4, 3, Eigen::RowMajor> P;
+      ceres::EigenQuaternionManifold().PlusJacobian(pose, P.data());
+      J.leftCols<4>() = 2.0 * J_delta * P.transpose();
+      J.rightCols<3>() = -dr_dpB * R_B_W;
+    }
+    if (jacobians[1]) {
+      Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> J(jacobians[1]);
+      J = dr_dpB * R_B_W;
+    }
     return true;
   }
 
   static ceres::CostFunction* create(const camera::Camera& camera, const SE3& T_B_C, const Eigen::Vector2d& observed,
                                      double sigma_px) {
-    return new ceres::AutoDiffCostFunction<ReprojectionFactor, 2, 7, 3>(
-        new ReprojectionFactor(camera, T_B_C, observed, sigma_px));
+    return new ReprojectionFactor(camera, T_B_C, observed, sigma_px);
   }
 
  private:
   camera::Camera camera_;
-  SE3 T_C_B_;
+  Eigen::Matrix3d R_C_B_;
+  Eigen::Vector3d t_C_B_;
   Eigen::Vector2d z_;
   double inv_sigma_;
 };

@@ -3,7 +3,9 @@
 // on): the last K frames with their full state (pose T_W_B, velocity, IMU biases) linked
 // by preintegrated IMU factors, plus M older keyframes that keep only their pose; landmarks
 // observed by either sensor with robust reprojection factors weighted per sensor; a strong
-// zero-velocity prior when the sensor is still (the paper's no-motion prior).
+// zero-velocity prior when the sensor is still (the paper's no-motion prior), and a robust
+// position-hold prior when it barely moves (a hover: no parallax, so no landmarks, and the
+// IMU alone would drift).
 //
 // Leaving the window: when a frame falls out of the last K, its speed and biases (and its
 // pose, unless it is a keyframe) are marginalised with the IMU factor to the next frame
@@ -37,10 +39,15 @@ namespace efio::backend {
 struct SlidingWindowParams {
   std::size_t frames = 3;     ///< K: the most recent frames, with velocity and biases
   std::size_t keyframes = 5;  ///< M: older keyframes kept (pose only)
-  std::array<double, 2> sigma_px = {1.0, 1.0};  ///< reprojection σ per sensor (0 events, 1 frames), px
+  /// Reprojection σ per sensor (0 events, 1 frames), px: the motion-compensated event frames
+  /// localise corners less well than the frames (on the simulated sequences 1.5 beat 1.0 and 2.0).
+  std::array<double, 2> sigma_px = {1.5, 1.0};
   double huber = 2.0;                  ///< robust loss threshold, in σ units
   double reject = 6.0;                 ///< σ; observations further off after optimising are dropped
   double zero_velocity_sigma = 1e-3;   ///< m/s, the no-motion prior
+  /// m, how far a barely moving body strays from its hold position (MotionHint::hold);
+  /// under a Cauchy loss of that scale, so a mistaken hold costs little.
+  double hold_sigma = 5e-3;
   double gauge_sigma = 1e-4;           ///< the first pose's position (m) and yaw (rad)
   /// The first frame's biases are known this well (static initialisation measures the
   /// gyro bias; the accelerometer bias is only bounded): without it, biases drift along
@@ -52,7 +59,7 @@ struct SlidingWindowParams {
   /// visual information as relative-pose constraints); otherwise only those of keyframes,
   /// and a non-keyframe's observations are dropped (OKVIS-like).
   bool marginalize_landmarks_of_every_frame = false;
-  int max_iterations = 6;
+  int max_iterations = 4;  ///< Ceres iterations per frame (6: as accurate, 1.5x slower)
   double max_solver_time = 0.2;        ///< s per optimisation
   Eigen::Vector3d gravity = imu::gravityWorld();
 };
@@ -68,9 +75,10 @@ class CeresSlidingWindow {
   }
 
   /// Adds a frame with its initial state; `imu` is the preintegration from the previous
-  /// frame added (absent for the first). `still` adds the zero-velocity prior.
+  /// frame added (absent for the first). `hint.still` adds the zero-velocity prior,
+  /// `hint.hold` the position-hold prior.
   void addFrame(FrameId id, const imu::NavState& initial, std::optional<imu::Preintegration> imu, bool keyframe,
-                bool still = false) {
+                const MotionHint& hint = {}) {
     auto owned = std::make_unique<Frame>();
     Frame& f = *owned;
     f.id = id;
@@ -79,7 +87,8 @@ class CeresSlidingWindow {
     f.speed = {initial.v_W.x(), initial.v_W.y(), initial.v_W.z(), initial.bias.gyro.x(), initial.bias.gyro.y(),
                initial.bias.gyro.z(), initial.bias.acc.x(), initial.bias.acc.y(), initial.bias.acc.z()};
     f.keyframe = keyframe;
-    f.still = still;
+    f.still = hint.still;
+    f.hold = hint.hold;
     f.gauge = frames_.empty() && !prior_;
     f.gauge_pose = initial.T_W_B;
     f.gauge_speed = f.speed;
@@ -123,6 +132,12 @@ class CeresSlidingWindow {
       problem.AddResidualBlock(costs.back().get(), nullptr, factor.blocks);
     }
     if (prior_) problem.AddResidualBlock(prior_.get(), nullptr, prior_->blocks());
+    ceres::CauchyLoss cauchy(1.0);
+    for (auto& f : frames_)
+      if (f->hold) {
+        costs.emplace_back(holdFactor(*f, 1.0));
+        problem.AddResidualBlock(costs.back().get(), &cauchy, f->pose.data());
+      }
     ceres::HuberLoss huber(p_.huber);
     const std::map<LandmarkId, std::size_t> seen = observationCounts();
     std::vector<std::pair<std::size_t, ceres::ResidualBlockId>> visual;
@@ -197,6 +212,7 @@ class CeresSlidingWindow {
     std::optional<imu::Preintegration> imu;  // from the frame before it in the window
     bool inertial = true;  // among the last K: has its speed block
     bool keyframe = false, still = false;
+    std::optional<Eigen::Vector3d> hold;
     bool gauge = false;  // the first frame: position, yaw and biases held at gauge_pose/_speed
     SE3 gauge_pose;
     std::array<double, 9> gauge_speed{};
@@ -217,6 +233,28 @@ class CeresSlidingWindow {
       return true;
     }
   };
+  // A held position: (p − p_hold) / σ.
+  struct HoldPosition {
+    Eigen::Vector3d p;
+    double inv_sigma;
+    template <class T>
+    bool operator()(const T* pose, T* r) const {
+      for (int k = 0; k < 3; ++k) r[k] = (pose[4 + k] - T(p[k])) * T(inv_sigma);
+      return true;
+    }
+  };
+  // The hold prior of a frame, its residuals scaled by `weight`.
+  ceres::CostFunction* holdFactor(const Frame& f, double weight) const {
+    return new ceres::AutoDiffCostFunction<HoldPosition, 3, 7>(new HoldPosition{*f.hold, weight / p_.hold_sigma});
+  }
+  // For the marginalisation, the hold prior linearised with its Cauchy weight at the
+  // current estimate (iteratively reweighted least squares): a hold the optimisation
+  // rejected leaves almost nothing in the prior.
+  ceres::CostFunction* weightedHoldFactor(const Frame& f) const {
+    const double s = ((fromBlock(f.pose.data()).translation() - *f.hold) / p_.hold_sigma).squaredNorm();
+    return holdFactor(f, std::sqrt(1.0 / (1.0 + s)));
+  }
+
   // The first frame's biases: (b − b0) / σ.
   struct BiasPrior {
     Eigen::Matrix<double, 6, 1> b0, inv_sigma;
@@ -306,6 +344,7 @@ class CeresSlidingWindow {
       const auto oldest = std::find_if(frames_.begin(), frames_.end(), [](const auto& f) { return f->inertial; });
       Frame* f = oldest->get();
       std::vector<LinearizedFactor> factors = inertialFactors(f);
+      if (f->hold) factors.push_back({weightedHoldFactor(*f), {f->pose.data()}});
       std::set<double*> drop = {f->speed.data()};
       const bool leaves = !f->keyframe;
       if (leaves) drop.insert(f->pose.data());
@@ -315,6 +354,7 @@ class CeresSlidingWindow {
       const auto next = std::next(oldest);
       if (next != frames_.end()) (*next)->imu.reset();  // now inside the prior
       f->inertial = f->still = f->gauge = false;
+      f->hold.reset();
       if (leaves) remove(std::find_if(frames_.begin(), frames_.end(), [f](const auto& x) { return x.get() == f; }));
     }
     while (true) {

@@ -62,12 +62,13 @@ struct Params {
   features::KeyframeSelector::Params keyframes{};
   imu::StaticInitParams init{};
   events::EventRateGate::Params still_events{};  ///< the paper's no-motion detector
-  /// Still, from the frames (configurations without events): the median track motion over
-  /// the last `still_frames_count` frames, rotation removed, below `still_frames_px`. Over
-  /// half a second a hovering camera goes nowhere, while one slow frame of a moving camera
-  /// (a turnaround) is followed by large motion.
-  double still_frames_px = 0.5;
-  std::size_t still_frames_count = 12;
+  /// Barely moving (a hover): the median track motion of the main frontend (frames, or
+  /// events without frames) over the last `hold_frames` frames, rotation removed, below
+  /// `hold_px`. The backend then holds the position near where it was then (a robust
+  /// prior, MotionHint::hold). Over half a second a hovering camera goes nowhere, while one
+  /// slow frame of a moving camera (a turnaround) is followed by large motion.
+  double hold_px = 2.0;
+  std::size_t hold_frames = 12;
   double max_speed = 30.0;       ///< m/s; beyond it the estimate is reset
   double max_gyro_bias = 0.5;    ///< rad/s
   double max_acc_bias = 2.0;     ///< m/s²
@@ -103,7 +104,9 @@ struct Output {
   imu::Bias bias;
   std::vector<Eigen::Vector3d> landmarks;  ///< when Params::output_landmarks
   std::size_t tracks_events = 0, tracks_frames = 0, landmarks_in_window = 0;
-  bool still = false, keyframe = false;
+  bool still = false;  ///< the zero-velocity prior was applied
+  bool hold = false;   ///< the position-hold prior was applied (a hover)
+  bool keyframe = false;
   StageTimes times;
 };
 
@@ -185,7 +188,8 @@ class Estimator {
     imu::NavState predicted;
     std::optional<imu::Preintegration> preintegration;
     bool reset = false;  // no IMU link to the previous frame: restart the window here
-    bool keyframe = false, still = false;
+    bool keyframe = false;
+    backend::MotionHint motion;
     std::vector<std::tuple<int, std::uint64_t, Eigen::Vector3d, std::vector<features::Observation>>> tracks;
     std::size_t tracks_events = 0, tracks_frames = 0;
     StageTimes times;
@@ -308,7 +312,7 @@ class Estimator {
         w.times.events_frontend = since(t0);
       }
       w.tracks_events = events_frontend_->tracks().size();
-      w.still = gate_.isStill(events_, b.t);
+      w.motion.still = gate_.isStill(events_, b.t);
     }
     if constexpr (C::use_frames) {
       if (b.frame && !b.frame->image.empty()) {
@@ -316,20 +320,10 @@ class Estimator {
         const SE3 T_W_C = T_W_B * rig_.camera(camera::kStandardCamera).T_B_C;
         frames_frontend_->process(w.index, b.frame->image, T_W_C);
         w.times.frames_frontend = since(t0);
-        // Still when the events say so (the paper's detector) or the frames do.
-        // Without events, the frames tell stillness (with events, the paper's event-rate
-        // gate alone: a false zero-velocity prior while moving slowly is far costlier than
-        // a missed one — on the simulated boxes, frame-based tests that caught the hover
-        // also made the 6-DoF run diverge).
-        frame_poses_.emplace_back(w.index, T_W_C);
-        if (frame_poses_.size() > p_.still_frames_count + 1) frame_poses_.pop_front();
-        if (!C::use_events && frame_poses_.size() == p_.still_frames_count + 1) {
-          const auto& [then, T_W_then] = frame_poses_.front();
-          w.still = medianMotion(*frames_frontend_, then, w.index, T_W_C.so3().inverse() * T_W_then.so3()) < p_.still_frames_px;
-        }
       }
       w.tracks_frames = frames_frontend_->tracks().size();
     }
+    hold(w);
     w.keyframe = selectKeyframe(C::use_frames ? *frames_frontend_ : *events_frontend_) || w.reset;
     // The persistent tracks, with their history, for the backend.
     const auto collectTracks = [&](const Frontend* f, int sensor) {
@@ -340,6 +334,24 @@ class Estimator {
     };
     collectTracks(events_frontend_.get(), 0);
     collectTracks(frames_frontend_.get(), 1);
+  }
+
+  // The hover test on the main frontend's tracks (a zero-velocity prior would be wrong
+  // there: the vibration moves the camera at cm/s). While it holds, the hold position
+  // stays where the body was when it began, so nothing drifts.
+  void hold(Work& w) {
+    const Frontend& f = C::use_frames ? *frames_frontend_ : *events_frontend_;
+    const SE3 T_W_C = w.predicted.T_W_B * rig_.camera(C::use_frames ? camera::kStandardCamera : camera::kEventCamera).T_B_C;
+    recent_.push_back({w.index, T_W_C, w.predicted.T_W_B.translation()});
+    if (recent_.size() > p_.hold_frames + 1) recent_.pop_front();
+    bool holds = false;
+    if (recent_.size() == p_.hold_frames + 1) {
+      const Recent& then = recent_.front();
+      holds = medianMotion(f, then.index, w.index, T_W_C.so3().inverse() * then.T_W_C.so3()) < p_.hold_px;
+      if (holds && !hold_position_) hold_position_ = then.p_W_B;
+    }
+    if (!holds) hold_position_.reset();
+    w.motion.hold = hold_position_;
   }
 
   // Median image motion of the tracks from frame `then` to `frame`, after removing the
@@ -385,7 +397,7 @@ class Estimator {
   Result optimize(Work w) {
     const auto t0 = Clock::now();
     if (w.reset || !backend_) backend_ = std::make_unique<Backend>(rig_, p_.backend);
-    backend_->addFrame(w.index, w.predicted, std::move(w.preintegration), w.keyframe, w.still);
+    backend_->addFrame(w.index, w.predicted, std::move(w.preintegration), w.keyframe, w.motion);
     for (const auto& [sensor, id, p_W, history] : w.tracks) {
       if (!backend_->hasLandmark(id)) {
         backend_->setLandmark(id, p_W);
@@ -407,7 +419,7 @@ class Estimator {
         restart.bias = {};
       }
       backend_ = std::make_unique<Backend>(rig_, p_.backend);
-      backend_->addFrame(w.index, restart, std::nullopt, true, w.still);
+      backend_->addFrame(w.index, restart, std::nullopt, true, backend::MotionHint{w.motion.still, {}});
       s = restart;
     }
     r.state = *s;
@@ -424,7 +436,8 @@ class Estimator {
     o.tracks_events = w.tracks_events;
     o.tracks_frames = w.tracks_frames;
     o.landmarks_in_window = r.landmarks.size();
-    o.still = w.still;
+    o.still = w.motion.still;
+    o.hold = w.motion.hold.has_value();
     o.keyframe = w.keyframe;
     o.times = w.times;
     o.times.backend = since(t0);
@@ -480,7 +493,13 @@ class Estimator {
   std::deque<imu::NavState> history_;   // recent estimates, for the event windows' motion
   std::map<std::uint64_t, Eigen::Vector3d> landmarks_;  // the backend's, for the depth
   std::map<std::uint64_t, Eigen::Vector2f> keyframe_px_;
-  std::deque<std::pair<std::size_t, SE3>> frame_poses_;  // the last standard frames' predicted poses
+  struct Recent {
+    std::size_t index;
+    SE3 T_W_C;  // of the main frontend's camera, predicted
+    Eigen::Vector3d p_W_B;
+  };
+  std::deque<Recent> recent_;  // the last frames, for the hover test
+  std::optional<Eigen::Vector3d> hold_position_;
   std::vector<events::LandmarkInView> in_view_;
   cv::Mat event_frame_, event_image_;
   std::future<Result> job_;

@@ -60,6 +60,7 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
     add("backend.huber", &p.backend.huber, "robust loss threshold, sigma");
     add("backend.reject", &p.backend.reject, "sigma; observations further off are dropped");
     add("backend.zero_velocity_sigma", &p.backend.zero_velocity_sigma, "m/s, no-motion prior");
+    add("backend.hold_sigma", &p.backend.hold_sigma, "m, how far a hovering body strays from its hold position (Cauchy scale)");
     add("backend.min_observations", &p.backend.min_observations, "observations before a landmark is optimised");
     add("backend.max_iterations", &p.backend.max_iterations, "Ceres iterations per frame");
     add("backend.marginalize_landmarks_of_every_frame", &p.backend.marginalize_landmarks_of_every_frame,
@@ -79,8 +80,8 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("init.window", &p.init.window, "s of still data for static initialisation");
   add("still.window", &p.still_events.window, "s, event-rate window of the no-motion detector");
   add("still.min_rate", &p.still_events.min_rate, "events/s; below it the sensor is still");
-  add("still.frames_px", &p.still_frames_px, "px; without events, still when the median track motion (rotation removed) over frames_count frames is below");
-  add("still.frames_count", &p.still_frames_count, "frames over which the frames' still test measures motion");
+  add("hold.px", &p.hold_px, "px; a hover when the median track motion (rotation removed) over hold.frames frames is below");
+  add("hold.frames", &p.hold_frames, "frames over which the hover test measures motion");
   add("max_speed", &p.max_speed, "m/s; a faster estimate is reset");
   add("backend_thread", &p.backend_thread, "run the backend on its own thread");
   return t;

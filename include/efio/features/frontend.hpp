@@ -18,6 +18,7 @@
 #include "efio/camera/camera.hpp"
 #include "efio/core/se3.hpp"
 #include "efio/features/detector.hpp"
+#include "efio/features/rotation_warp.hpp"
 #include "efio/features/tracker.hpp"
 #include "efio/geometry/ransac.hpp"
 #include "efio/geometry/triangulation.hpp"
@@ -60,7 +61,8 @@ template <Detector D, Tracker T>
 class Frontend {
  public:
   Frontend(const camera::Camera& camera, D detector = {}, T tracker = {}, FrontendParams params = {}, std::uint64_t id_base = 0)
-      : camera_(camera), detector_(std::move(detector)), tracker_(std::move(tracker)), p_(params), next_id_(id_base) {}
+      : camera_(camera), detector_(std::move(detector)), tracker_(std::move(tracker)), p_(params), next_id_(id_base),
+        warp_(camera) {}
 
   /// Processes frame `frame` (8-bit image) taken at the camera pose T_W_C (the best
   /// estimate available: IMU prediction, later the backend's).
@@ -113,7 +115,7 @@ class Frontend {
       const auto img = images_.find(anchor);
       if (pose == poses_.end() || img == images_.end()) continue;  // lost its anchor: dropped
       const SO3 R_curr_anchor = T_C_W.so3() * pose->second.so3();
-      const cv::Mat& reference = warpByRotation(img->second, R_curr_anchor.inverse());
+      const cv::Mat& reference = warp_.apply(img->second, R_curr_anchor.inverse());
       std::vector<Eigen::Vector2f> f, g;
       std::vector<std::size_t> idx;
       for (std::size_t i : members) {
@@ -184,29 +186,6 @@ class Frontend {
   // An earlier image as the current camera would see it after the rotation alone
   // (R_prev_curr: current to earlier camera): each pixel's bearing rotated into the earlier
   // camera and projected there.
-  const cv::Mat& warpByRotation(const cv::Mat& source, const SO3& R_prev_curr) {
-    if (bearings_.empty()) {
-      bearings_.reserve(static_cast<std::size_t>(camera_.width()) * static_cast<std::size_t>(camera_.height()));
-      for (int v = 0; v < camera_.height(); ++v)
-        for (int u = 0; u < camera_.width(); ++u) bearings_.push_back(camera_.backProject(Eigen::Vector2d(u, v)));
-      map_x_.create(camera_.height(), camera_.width(), CV_32F);
-      map_y_.create(camera_.height(), camera_.width(), CV_32F);
-    }
-    const Eigen::Matrix3d R = R_prev_curr.matrix();
-    std::size_t i = 0;
-    for (int v = 0; v < camera_.height(); ++v) {
-      float* mx = map_x_.ptr<float>(v);
-      float* my = map_y_.ptr<float>(v);
-      for (int u = 0; u < camera_.width(); ++u, ++i) {
-        const auto px = camera_.project(R * bearings_[i]);
-        mx[u] = px ? static_cast<float>(px->x()) : -1.0f;
-        my[u] = px ? static_cast<float>(px->y()) : -1.0f;
-      }
-    }
-    cv::remap(source, warped_, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
-    return warped_;
-  }
-
   void triangulateCandidates() {
     std::vector<geometry::RayObservation> rays;
     for (Track& t : tracks_) {
@@ -250,8 +229,7 @@ class Frontend {
   std::map<std::size_t, cv::Mat> images_;  // the anchor images
   bool has_prev_ = false;
   std::size_t prev_frame_ = 0;
-  std::vector<Eigen::Vector3d> bearings_;  // per pixel, for the rotation pre-warp
-  cv::Mat map_x_, map_y_, warped_;
+  RotationWarp warp_;  // the anchor images, rotated to the current frame
   FrontendStats stats_;
 };
 
