@@ -57,11 +57,13 @@ struct ModeReport {
   std::optional<eval::Metrics> metrics;
 };
 
-camera::Rig datasetRig(const Options& o) {
-  if (!o.calib.empty()) return io::readRig(o.calib, o.imu.empty() ? std::nullopt : std::optional<std::string>(o.imu));
+// `sensor`: the data's sensor size, the size of a calib.txt (which has none) when known.
+camera::Rig datasetRig(const Options& o, const SourceInfo& sensor) {
+  const auto size = sensor.width > 0 ? std::pair{sensor.width, sensor.height} : std::pair{240, 180};
+  if (!o.calib.empty()) return io::readRig(o.calib, o.imu.empty() ? std::nullopt : std::optional<std::string>(o.imu), size);
   const fs::path d = fs::is_directory(o.dataset) ? fs::path(o.dataset) : fs::path(o.dataset).parent_path();
   if (fs::exists(d / "camchain-imucam.yaml")) return io::readRig((d / "camchain-imucam.yaml").string());
-  if (fs::exists(d / "calib.txt")) return io::readRig((d / "calib.txt").string());
+  if (fs::exists(d / "calib.txt")) return io::readRig((d / "calib.txt").string(), std::nullopt, size);
   throw ConfigError(o.dataset + ": no calibration found (give --calib; the folder has no camchain-imucam.yaml or calib.txt)");
 }
 
@@ -254,7 +256,7 @@ int main(int argc, char** argv) {
       recorded = simulate(o);
       rig = recorded->rig;
     } else {
-      rig = datasetRig(o);
+      rig = datasetRig(o, examples::openDataset(o.dataset)->info());
       for (const auto& w : rig.warnings) std::cerr << "efio_run: warning: " << w << '\n';
     }
     auto source = [&]() -> std::unique_ptr<Source> {
@@ -275,6 +277,8 @@ int main(int argc, char** argv) {
     auto one = [&]<class C>() {
       auto s = source();
       reports.push_back(runMode<C>(*s, rig, o, expected));
+      if (const auto& stats = reports.back().run.stats; !stats.initialized_at)
+        std::cerr << "efio_run: mode " << C::name << ": never initialised (" << stats.init_message << ")\n";
       if (!reports.back().metrics && reports.back().run.ground_truth.empty())
         std::cerr << "efio_run: " << s->info().name << " has no ground truth: trajectory written, metrics omitted\n";
       writeOutputs(reports.back(), fs::path(o.out) / C::name);

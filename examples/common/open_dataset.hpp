@@ -1,7 +1,7 @@
 #pragma once
 // Opens a recorded dataset as a Source, telling the format from the path: an ECD folder,
-// or a ROS bag (a file starting with "#ROSBAG V2.0", when efio was built with the rosbag
-// plugin).
+// an AEDAT 2.0 / 3.1 / 4.0 file (first line "#!AER-DAT..."), or a ROS bag (a file
+// starting with "#ROSBAG V2.0", when efio was built with the rosbag plugin).
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -9,6 +9,7 @@
 
 #include "efio/core/error.hpp"
 #include "efio/core/source.hpp"
+#include "efio/plugins/aedat/aedat_source.hpp"
 #include "efio/plugins/ecd/ecd_source.hpp"
 #ifdef EFIO_HAVE_ROSBAG
 #include "efio/plugins/rosbag/rosbag_source.hpp"
@@ -51,6 +52,7 @@ inline std::unique_ptr<Source> openDataset(const std::filesystem::path& path, co
       throw FileError(path.string(), "not a dataset: an ECD folder holds events.txt, imu.txt and images.txt");
     return std::make_unique<ecd::EcdSource>(path, pluginOptions<ecd::EcdOptions>(o));
   }
+  if (aedat::AedatSource::detect(path)) return std::make_unique<aedat::AedatSource>(path, pluginOptions<aedat::AedatOptions>(o));
   if (fileMagic(path, 13) == "#ROSBAG V2.0\n") {
 #ifdef EFIO_HAVE_ROSBAG
     return std::make_unique<bag::RosbagSource>(path, pluginOptions<bag::RosbagOptions>(o));
@@ -59,7 +61,7 @@ inline std::unique_ptr<Source> openDataset(const std::filesystem::path& path, co
                       "(install librosbag-storage-dev and reconfigure)");
 #endif
   }
-  throw FileError(path.string(), "unknown dataset format (expected an ECD folder or a ROS bag)");
+  throw FileError(path.string(), "unknown dataset format (expected an ECD folder, an AEDAT file or a ROS bag)");
 }
 
 }  // namespace efio::examples

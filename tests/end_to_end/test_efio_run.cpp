@@ -107,9 +107,27 @@ TEST_CASE("efio_run on an ECD folder without ground truth writes the trajectory 
   CHECK(!fs::exists(dir / "out" / "fi" / "metrics.json"));
 }
 
+// The real recording is 0.13 s long: too short for the static initialisation (1 s), which
+// efio_run says; the calib.txt takes the file's 346x260.
+TEST_CASE("efio_run reads an AEDAT 4.0 file with a calib.txt of its size", "[e2e][programs][aedat]") {
+  const fs::path dir = efio::test::scratchDir("efio_run_aedat");
+  {
+    std::ofstream calib(dir / "calib.txt");
+    calib << "250 250 173 130 0 0 0 0 0\n";
+  }
+  const Run r = efioRun("--dataset " + efio::test::sourcePath("tests/data/aedat4-davis346/davis.aedat4") + " --calib " +
+                        (dir / "calib.txt").string() + " --mode efi --out " + (dir / "out").string());
+  INFO(r.output);
+  CHECK(r.status == 0);
+  CHECK_THAT(r.output, Catch::Contains("efio_run: mode efi: never initialised (collecting still data)\n"));
+  CHECK(fs::exists(dir / "out" / "efi" / "trajectory.txt"));
+}
+
 TEST_CASE("efio_run stops with one line on a calibration of another size or a missing IMU stream", "[e2e][programs]") {
   {
+    // A Kalibr calibration of the DAVIS 240C (a calib.txt has no size: it takes the sensor's).
     const fs::path dir = ecdFolder("efio_run_size", tinyRecording(346, 260, true));
+    efio::io::writeKalibrRig((dir / "camchain-imucam.yaml").string(), (dir / "imu.yaml").string(), efio::sim::SimParams{}.rig);
     const Run r = efioRun("--dataset " + dir.string() + " --mode fi");
     CHECK(r.status == 1);
     const std::string said = "efio_run: " + dir.string() + ": the sensor is 346x260 but the calibration of camera 'cam0' is 240x180\n";
@@ -143,7 +161,14 @@ TEST_CASE("efio_run stops with one clear line on bad input", "[e2e][programs]") 
   {
     const Run r = efioRun("--dataset " + (dir / "missing").string());
     CHECK(r.status == 1);
-    CHECK(r.output == "efio_run: " + (dir / "missing").string() +
+    CHECK(r.output == "efio_run: " + (dir / "missing").string() + ": no such file or directory\n");
+  }
+  {
+    const fs::path data = ecdFolder("efio_run_no_calib", tinyRecording(240, 180, true));
+    fs::remove(data / "calib.txt");
+    const Run r = efioRun("--dataset " + data.string());
+    CHECK(r.status == 1);
+    CHECK(r.output == "efio_run: " + data.string() +
                           ": no calibration found (give --calib; the folder has no camchain-imucam.yaml or calib.txt)\n");
   }
   {

@@ -96,3 +96,13 @@ TEST_CASE("efio_render rejects bad arguments with one clear line", "[render]") {
   CHECK(render("--events /nonexistent/events.txt --calib /nonexistent/calib.txt --out z").output ==
         "/nonexistent/calib.txt: cannot open file\n");
 }
+
+TEST_CASE("efio_inspect reads the real AEDAT 4.0 recording", "[inspect][aedat][real-data]") {
+  const auto r = inspect(efio::test::sourcePath("tests/data/aedat4-davis346/davis.aedat4"));
+  INFO(r.output);
+  CHECK(r.status == 0);
+  CHECK_THAT(r.output, Catch::Contains("sensor 346x260"));
+  CHECK_THAT(r.output, Catch::Matches("[\\s\\S]*\nevents +117667 [\\s\\S]*"));
+  CHECK_THAT(r.output, Catch::Matches("[\\s\\S]*\nimu +130 [\\s\\S]*"));
+  CHECK_THAT(r.output, Catch::Matches("[\\s\\S]*\nframes +3 [\\s\\S]*"));
+}

@@ -341,8 +341,10 @@ inline void writeEcdCalib(const std::string& path, const camera::Camera& c) {
 /// Reads any of the three formats, told apart by content: a YAML map with `cam0` is Kalibr,
 /// one with `cameras` is ze, anything else is tried as an ECD calib.txt. The IMU noise comes
 /// from `imu_path`, else from `imu.yaml` beside a Kalibr file, else efio's defaults (with a
-/// warning).
-inline camera::Rig readRig(const std::string& calib_path, const std::optional<std::string>& imu_path = {}) {
+/// warning). A calib.txt holds no image size: `ecd_size` gives it (the sensor's, when the
+/// data says; the DAVIS 240C's by default).
+inline camera::Rig readRig(const std::string& calib_path, const std::optional<std::string>& imu_path = {},
+                           std::pair<int, int> ecd_size = {240, 180}) {
   namespace fs = std::filesystem;
   if (!fs::exists(calib_path)) throw FileError(calib_path, "cannot open file");
   YAML::Node root;
@@ -354,7 +356,7 @@ inline camera::Rig readRig(const std::string& calib_path, const std::optional<st
   const bool kalibr = root.IsMap() && root["cam0"];
   const bool ze = root.IsMap() && root["cameras"];
   if (!kalibr && !ze) {
-    auto rig = readEcdCalib(calib_path);
+    auto rig = readEcdCalib(calib_path, ecd_size.first, ecd_size.second);
     if (imu_path) {
       rig.imu = detail::readImuNoiseFile(*imu_path);
       rig.warnings.pop_back();  // the noise now comes from a file
