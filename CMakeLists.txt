@@ -6,6 +6,7 @@ project(efio VERSION 0.1.0 DESCRIPTION "Events, Frames, IMU Odometry" LANGUAGES 
 option(EFIO_BUILD_TESTS "Build the unit and end-to-end tests" ${PROJECT_IS_TOP_LEVEL})
 option(EFIO_BUILD_EXAMPLES "Build the command-line programs" ${PROJECT_IS_TOP_LEVEL})
 option(EFIO_BUILD_BENCHMARKS "Build the Google Benchmark harnesses" ${PROJECT_IS_TOP_LEVEL})
+option(EFIO_BUILD_FUZZERS "Build the libFuzzer targets (clang; the fuzz preset)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(EfioDependencies)
@@ -40,6 +41,9 @@ endif()
 if(EFIO_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(EFIO_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 
 include(EfioInstall)

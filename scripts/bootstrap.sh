@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages efio needs (only those missing), then configures and builds
 # one CMake preset (default: release). Used by the two README commands and by CI.
-#   scripts/bootstrap.sh [release|debug|asan]
+#   scripts/bootstrap.sh [release|debug|asan|deps]   (deps: the packages only)
 set -euo pipefail
 preset=${1:-release}
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -21,6 +21,8 @@ if ((${#missing[@]})); then
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
+
+[ "$preset" = deps ] && exit 0
 
 cd "$root"
 # Debian's python first: the rosbag CMake config runs python helpers (docs/build-notes).

@@ -29,7 +29,7 @@ TEST_CASE("decimal seconds parse exactly to nanoseconds", "[parse]") {
 
 TEST_CASE("non-numbers are rejected", "[parse]") {
   Timestamp t = 0;
-  for (const char* bad : {"", "abc", ".", "-", "nan"}) {
+  for (const char* bad : {"", "abc", ".", "-", "nan", "1e300", "-2e10"}) {  // the last two: beyond 64-bit ns
     INFO(bad);
     CHECK(efio::io::parseSeconds(bad, bad + std::strlen(bad), t) == nullptr);
   }

@@ -252,6 +252,12 @@ TEST_CASE("broken AEDAT 4.0 files give clear errors", "[aedat]") {
     CHECK(tolerant.dropped().imu == 1);
   }
 
+  // Found by fuzz_aedat: µs beyond what 64-bit ns hold overflowed.
+  Aedat4Writer far(fb::CompressionType::LZ4, {{0, "EVTS"}});
+  far.events(0, {fb::Event(418'292'144'893'025'123, 1, 2, true)});
+  writeBytes(dir / "far.aedat4", far.bytes);
+  CHECK_THAT(errorOf(dir / "far.aedat4"), Catch::EndsWith("timestamp 418292144893025123 µs out of range"));
+
   writeBytes(dir / "none.aedat4", "#!AER-DAT9.9\r\nxyz");
   CHECK_THAT(errorOf(dir / "none.aedat4"), Catch::EndsWith("not an AEDAT file (the first line is none of #!AER-DAT2.0, 3.1 or 4.0)"));
 }
@@ -367,6 +373,11 @@ TEST_CASE("an AEDAT 3.1 file of polarity, IMU6 and frame packets reads back exac
   writeBytes(file.parent_path() / "cut.aedat", f.substr(0, f.size() - 5));
   CHECK_THAT(errorOf(file.parent_path() / "cut.aedat"),
              Catch::Contains("truncated packet of type 2: 60 bytes declared, 55 left"));
+  // Found by fuzz_aedat: events shorter than their info word were read past the packet.
+  std::string tiny = "#!AER-DAT3.1\r\n#!END-HEADER\r\n" + packetHeader(1, 2, 0, 1) + "ab";
+  writeBytes(file.parent_path() / "tiny.aedat", tiny);
+  CHECK_THAT(errorOf(file.parent_path() / "tiny.aedat"),
+             Catch::EndsWith("corrupt packet header (type 1, event size 2, capacity 1, number 1, overflow 0)"));
   writeBytes(file.parent_path() / "header.aedat", "#!AER-DAT3.1\r\n#Format: RAW\r\n");
   CHECK_THAT(errorOf(file.parent_path() / "header.aedat"), Catch::EndsWith("truncated header (no #!END-HEADER line)"));
 }

@@ -50,7 +50,8 @@ inline const char* parseSeconds(const char* first, const char* last, Timestamp& 
   if (p != last && (*p == 'e' || *p == 'E')) {  // rare: fall back to double
     double value = 0.0;
     const auto [end, ec] = std::from_chars(first, last, value);
-    if (ec != std::errc() || !std::isfinite(value)) return nullptr;
+    // Beyond ±9.2e9 s the nanoseconds do not fit in 64 bits.
+    if (ec != std::errc() || !std::isfinite(value) || std::abs(value) > 9.2e9) return nullptr;
     out = secondsToNs(value);
     return end;
   }

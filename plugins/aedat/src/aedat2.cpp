@@ -9,7 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <regex>
+#include <cstdlib>
 
 #include "reader.hpp"
 
@@ -63,7 +63,7 @@ class Aedat2Reader final : public Reader {
     ++counts.packets;
     for (std::size_t k = 0; k < n; ++k) {
       const std::uint32_t a = bigEndian32(&data[8 * k]);
-      const Timestamp t = unwrap(bigEndian32(&data[8 * k + 4]));
+      const Timestamp t = file_.nanoseconds(unwrap(bigEndian32(&data[8 * k + 4])), at + 8 * k);
       if (!(a & 0x80000000u)) {
         imu_words_ = 0;
         if (a & 0x400u) {
@@ -101,17 +101,20 @@ class Aedat2Reader final : public Reader {
   }
 
  private:
+  // "KEY: 4096", "KEY=4096" or "KEY 4096" in a header line.
   static double scale(const std::string& header, const std::string& key, double fallback) {
-    const std::regex re(key + R"re(\s*[:=]?\s*([0-9]+(\.[0-9]*)?))re");
-    std::smatch m;
-    if (!std::regex_search(header, m, re)) return fallback;
-    const double v = std::stod(m[1].str());
-    return v > 0 ? v : fallback;
+    const auto at = header.find(key);
+    if (at == std::string::npos) return fallback;
+    const char* p = header.c_str() + at + key.size();
+    while (*p == ' ' || *p == ':' || *p == '=' || *p == '\t') ++p;
+    char* end = nullptr;
+    const double v = std::strtod(p, &end);
+    return end != p && v > 0 && std::isfinite(v) ? v : fallback;
   }
 
   // jAER's 32-bit µs timestamps wrap every 71.6 minutes (read unsigned: a step back by
   // more than half the range is a wrap).
-  Timestamp unwrap(std::uint32_t ts) {
+  std::int64_t unwrap(std::uint32_t ts) {
     std::int64_t us = static_cast<std::int64_t>(ts) + wraps_ * (std::int64_t{1} << 32);
     if (has_last_ && us < last_us_ - (std::int64_t{1} << 31)) {
       ++wraps_;
@@ -119,7 +122,7 @@ class Aedat2Reader final : public Reader {
     }
     has_last_ = true;
     last_us_ = us;
-    return microsToNs(us);
+    return us;
   }
 
   // Whether any IMU word is in the file (the first 64k records tell for DAVIS files).

@@ -56,16 +56,18 @@ class Aedat31Reader final : public Reader {
     const auto capacity = littleEndian<std::int32_t>(h + 16);
     const auto number = littleEndian<std::int32_t>(h + 20);
     const std::uint64_t bytes = static_cast<std::uint64_t>(std::max(0, size)) * static_cast<std::uint64_t>(std::max(0, capacity));
-    if (size <= 0 || capacity < 0 || number < 0 || number > capacity || bytes > kMaxPacketBytes)
+    // Every event holds at least its info word and its timestamp.
+    if (size < 8 || capacity < 0 || number < 0 || number > capacity || overflow < 0 || bytes > kMaxPacketBytes)
       file_.fail(at, "corrupt packet header (type " + std::to_string(type) + ", event size " + std::to_string(size) +
-                         ", capacity " + std::to_string(capacity) + ", number " + std::to_string(number) + ")");
+                         ", capacity " + std::to_string(capacity) + ", number " + std::to_string(number) +
+                         ", overflow " + std::to_string(overflow) + ")");
     if (bytes > file_.remaining())
       file_.fail(at, "truncated packet of type " + std::to_string(type) + ": " + std::to_string(bytes) + " bytes declared, " +
                          std::to_string(file_.remaining()) + " left");
     const auto data = file_.bytes(static_cast<std::size_t>(bytes), "a packet");
     ++counts.packets;
     const std::int64_t high = std::int64_t{overflow} << 31;
-    const auto time = [high](const std::uint8_t* p) { return microsToNs(high | littleEndian<std::int32_t>(p)); };
+    const auto time = [&](const std::uint8_t* p) { return file_.nanoseconds(high | (littleEndian<std::int32_t>(p) & 0x7FFFFFFF), at); };
     const auto need = [&](int minimum) {
       if (size < minimum) file_.fail(at, "packet of type " + std::to_string(type) + " with " + std::to_string(size) + "-byte events");
     };

@@ -5,7 +5,6 @@
 #include <zstd.h>
 
 #include <map>
-#include <regex>
 
 #include <opencv2/imgproc.hpp>
 
@@ -26,26 +25,45 @@ struct Stream {
   int width = 0, height = 0;
 };
 
+// The text of the attribute `key` in `body` (<attr key="KEY" type="...">TEXT</attr>).
+std::string attribute(const std::string& body, const std::string& key) {
+  const auto at = body.find("key=\"" + key + "\"");
+  if (at == std::string::npos) return {};
+  const auto open = body.find('>', at), close = body.find('<', at);
+  if (open == std::string::npos || close == std::string::npos || close < open) return {};
+  return body.substr(open + 1, close - open - 1);
+}
+
+// A non-negative decimal number of at most 9 digits, else -1.
+int number(const std::string& s) {
+  if (s.empty() || s.size() > 9) return -1;
+  int v = 0;
+  for (const char c : s) {
+    if (c < '0' || c > '9') return -1;
+    v = 10 * v + (c - '0');
+  }
+  return v;
+}
+
 // The streams of the XML description: <node name="ID" path=".../outInfo/ID/"> with a
 // typeIdentifier attribute and, for cameras, sizeX and sizeY in its info node.
 std::map<std::int32_t, Stream> parseStreams(const std::string& xml) {
-  std::map<std::int32_t, Stream> streams;
-  static const std::regex node(R"re(<node name="(\d+)" path="[^"]*outInfo/\d+/">)re");
-  static const std::regex type(R"re(key="typeIdentifier" type="string">([A-Za-z0-9]+)<)re");
-  static const std::regex size_x(R"re(key="sizeX" type="int">(\d+)<)re");
-  static const std::regex size_y(R"re(key="sizeY" type="int">(\d+)<)re");
   std::vector<std::pair<std::int32_t, std::size_t>> starts;
-  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), node); it != std::sregex_iterator(); ++it)
-    starts.emplace_back(std::stoi((*it)[1].str()), static_cast<std::size_t>(it->position()));
+  const std::string tag = "<node name=\"";
+  for (auto at = xml.find(tag); at != std::string::npos; at = xml.find(tag, at + 1)) {
+    const auto name_end = xml.find('"', at + tag.size());
+    if (name_end == std::string::npos) break;
+    const std::string name = xml.substr(at + tag.size(), name_end - at - tag.size());
+    const auto line_end = xml.find('>', name_end);
+    const std::string rest = xml.substr(name_end, line_end == std::string::npos ? std::string::npos : line_end - name_end);
+    if (number(name) >= 0 && rest.find("outInfo/" + name + "/") != std::string::npos) starts.emplace_back(number(name), at);
+  }
+  std::map<std::int32_t, Stream> streams;
   for (std::size_t k = 0; k < starts.size(); ++k) {
     const std::size_t end = k + 1 < starts.size() ? starts[k + 1].second : xml.size();
     const std::string body = xml.substr(starts[k].second, end - starts[k].second);
-    std::smatch m;
-    Stream s;
-    if (std::regex_search(body, m, type)) s.type = m[1].str();
-    if (std::regex_search(body, m, size_x)) s.width = std::stoi(m[1].str());
-    if (std::regex_search(body, m, size_y)) s.height = std::stoi(m[1].str());
-    streams[starts[k].first] = s;
+    streams[starts[k].first] = {attribute(body, "typeIdentifier"), std::max(0, number(attribute(body, "sizeX"))),
+                                std::max(0, number(attribute(body, "sizeY")))};
   }
   return streams;
 }
@@ -181,7 +199,7 @@ class Aedat4Reader final : public Reader {
         if (e->x() < 0 || e->y() < 0 || (info.width > 0 && (e->x() >= info.width || e->y() >= info.height)))
           bad("event at (" + std::to_string(e->x()) + ", " + std::to_string(e->y()) + ") outside the " +
               std::to_string(info.width) + "x" + std::to_string(info.height) + " sensor");
-        out.events.push_back({microsToNs(e->timestamp()), static_cast<std::uint16_t>(e->x()),
+        out.events.push_back({file_.nanoseconds(e->timestamp(), at), static_cast<std::uint16_t>(e->x()),
                               static_cast<std::uint16_t>(e->y()), e->polarity()});
       }
     } else if (s.type == "IMUS") {
@@ -189,7 +207,7 @@ class Aedat4Reader final : public Reader {
       if (!p->elements()) return;
       for (const fb::Imu* m : *p->elements()) {
         ImuSample x;
-        x.t = microsToNs(m->timestamp());
+        x.t = file_.nanoseconds(m->timestamp(), at);
         x.acc = kGravity * Eigen::Vector3d(m->accelerometer_x(), m->accelerometer_y(), m->accelerometer_z());
         x.gyro = kDegToRad * Eigen::Vector3d(m->gyroscope_x(), m->gyroscope_y(), m->gyroscope_z());
         if (!x.acc.allFinite() || !x.gyro.allFinite()) bad("IMU sample that is not finite");
@@ -207,14 +225,14 @@ class Aedat4Reader final : public Reader {
             std::to_string(f->pixels() ? f->pixels()->size() : 0) + " pixel bytes");
       const cv::Mat view(f->size_y(), f->size_x(), CV_8UC(channels), const_cast<std::uint8_t*>(f->pixels()->data()));
       Frame frame;
-      frame.t = microsToNs(f->timestamp());
+      frame.t = file_.nanoseconds(f->timestamp(), at);
       if (channels == 1) frame.image = view.clone();
       else cv::cvtColor(view, frame.image, channels == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
       // Older DV files leave the exposure field out: the exposure's start and end tell it.
       if (f->exposure() > 0)
-        frame.exposure = microseconds(f->exposure());
+        frame.exposure = file_.nanoseconds(f->exposure(), at);
       else if (f->timestamp_end_of_exposure() > f->timestamp_start_of_exposure() && f->timestamp_start_of_exposure() > 0)
-        frame.exposure = microseconds(f->timestamp_end_of_exposure() - f->timestamp_start_of_exposure());
+        frame.exposure = file_.nanoseconds(f->timestamp_end_of_exposure() - f->timestamp_start_of_exposure(), at);
       out.frames.push_back(std::move(frame));
     } else if (s.type == "TRIG") {
       const auto* p = root<fb::TriggerPacket>(data, fb::VerifySizePrefixedTriggerPacketBuffer, at, s, id);

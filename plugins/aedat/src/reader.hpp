@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -16,7 +17,6 @@ namespace efio::aedat::detail {
 constexpr double kGravity = 9.81;  // m/s² per g, as the IMU's datasheet scale
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
-inline Timestamp microsToNs(std::int64_t us) { return us * 1000; }
 
 /// The items of one packet (or of one run of words), in file order.
 struct Items {
@@ -70,6 +70,13 @@ class File {
 
   [[noreturn]] void fail(std::uint64_t at, const std::string& what) const {
     throw FileError(name_, "byte " + std::to_string(at) + ": " + what);
+  }
+
+  /// A file's µs as efio's ns; beyond ±292 years the ns do not fit in 64 bits.
+  Timestamp nanoseconds(std::int64_t us, std::uint64_t at) const {
+    constexpr std::int64_t kLimit = std::numeric_limits<std::int64_t>::max() / 1000;
+    if (us > kLimit || us < -kLimit) fail(at, "timestamp " + std::to_string(us) + " µs out of range");
+    return us * 1000;
   }
 
  private:

@@ -1,0 +1,16 @@
+# libFuzzer targets (clang only: the `fuzz` preset, scripts/fuzz.sh). Each reads untrusted
+# bytes the way a user's file would reach efio; only an efio::Error may come out.
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "efio: the fuzzers need clang (cmake --preset fuzz)")
+endif()
+add_custom_target(efio_fuzzers)
+function(efio_fuzzer name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE ${ARGN})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  add_dependencies(efio_fuzzers ${name})
+endfunction()
+efio_fuzzer(fuzz_parse efio::core)
+efio_fuzzer(fuzz_calibration efio::core)
+efio_fuzzer(fuzz_ecd efio::ecd)
+efio_fuzzer(fuzz_aedat efio::aedat)
