@@ -48,14 +48,11 @@ class Aedat31Reader final : public Reader {
   bool next(Items& out) override {
     if (file_.atEnd()) return false;
     const std::uint64_t at = file_.offset();
-    std::uint8_t h[kPacketHeader];
-    file_.read(h, kPacketHeader, "a packet header");
-    const auto type = littleEndian<std::int16_t>(h);
-    const auto size = littleEndian<std::int32_t>(h + 4);
-    const auto overflow = littleEndian<std::int32_t>(h + 12);
-    const auto capacity = littleEndian<std::int32_t>(h + 16);
-    const auto number = littleEndian<std::int32_t>(h + 20);
-    const std::uint64_t bytes = static_cast<std::uint64_t>(std::max(0, size)) * static_cast<std::uint64_t>(std::max(0, capacity));
+    const PacketHeader header = packetHeader();
+    // Plain copies: lambdas below capture them (clang 14 cannot capture structured bindings).
+    const std::int16_t type = header.type;
+    const std::int32_t size = header.size, overflow = header.overflow, capacity = header.capacity, number = header.number;
+    const std::uint64_t bytes = header.bytes;
     // Every event holds at least its info word and its timestamp.
     if (size < 8 || capacity < 0 || number < 0 || number > capacity || overflow < 0 || bytes > kMaxPacketBytes)
       file_.fail(at, "corrupt packet header (type " + std::to_string(type) + ", event size " + std::to_string(size) +
@@ -142,22 +139,32 @@ class Aedat31Reader final : public Reader {
     return f;
   }
 
+  struct PacketHeader {
+    std::int16_t type;
+    std::int32_t size, overflow, capacity, number;
+    std::uint64_t bytes;  // of events that follow: size × capacity
+  };
+  PacketHeader packetHeader() {
+    std::uint8_t h[kPacketHeader];
+    file_.read(h, kPacketHeader, "a packet header");
+    PacketHeader p{littleEndian<std::int16_t>(h), littleEndian<std::int32_t>(h + 4), littleEndian<std::int32_t>(h + 12),
+                   littleEndian<std::int32_t>(h + 16), littleEndian<std::int32_t>(h + 20), 0};
+    p.bytes = static_cast<std::uint64_t>(std::max(0, p.size)) * static_cast<std::uint64_t>(std::max(0, p.capacity));
+    return p;
+  }
+
   // Which streams the file holds, from its packet headers (the data is skipped).
   void scanTypes() {
     const std::uint64_t start = file_.offset();
     while (file_.remaining() >= kPacketHeader) {
       const std::uint64_t at = file_.offset();
-      std::uint8_t h[kPacketHeader];
-      file_.read(h, kPacketHeader, "a packet header");
-      const auto type = littleEndian<std::int16_t>(h);
-      const auto size = littleEndian<std::int32_t>(h + 4);
-      const auto capacity = littleEndian<std::int32_t>(h + 16);
+      const PacketHeader h = packetHeader();
+      const auto type = h.type;
       if (type == 1) info.has_events = true;
       if (type == 2) info.has_frames = true;
       if (type == 3 || type == 4) info.has_imu = true;
-      const std::uint64_t bytes = static_cast<std::uint64_t>(std::max(0, size)) * static_cast<std::uint64_t>(std::max(0, capacity));
-      if (bytes > file_.remaining()) break;  // next() reports it where it is
-      file_.seek(at + kPacketHeader + bytes);
+      if (h.bytes > file_.remaining()) break;  // next() reports it where it is
+      file_.seek(at + kPacketHeader + h.bytes);
     }
     file_.seek(start);
   }
