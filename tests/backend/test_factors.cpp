@@ -1,4 +1,5 @@
 // Ceres pulls in glog, whose CHECK macro would replace Catch's: include it first.
+#include <ceres/autodiff_cost_function.h>
 #include <ceres/problem.h>
 #include <ceres/solver.h>
 
@@ -178,6 +179,36 @@ TEST_CASE("IMU and reprojection factor Jacobians match numerical differences on 
     INFO("reprojection factor: largest Jacobian error " << error);
     CHECK(error < 1e-5);
   }
+}
+
+// The priors of the window, with their analytic values and against numerical differences.
+TEST_CASE("the prior factors have their values and Jacobians on the manifold", "[backend]") {
+  using namespace efio::backend;
+  const PoseManifold pose_manifold;
+  const efio::SE3 T(efio::SO3::exp(Eigen::Vector3d(0.2, -0.1, 0.4)), Eigen::Vector3d(1.0, -2.0, 0.5));
+  double pose[7], speed[9] = {0.1, -0.2, 0.3, 0.01, 0.02, 0.03, 0.1, 0.2, 0.3};
+  efio::backend::toBlock(T, pose);
+  const auto check = [&](const ceres::CostFunction& f, const std::vector<double*>& blocks,
+                         const std::vector<const ceres::Manifold*>& manifolds, const std::vector<double>& expected) {
+    std::vector<double> r(expected.size());
+    std::vector<double*> b = blocks;
+    f.Evaluate(b.data(), r.data(), nullptr);
+    for (std::size_t k = 0; k < expected.size(); ++k) CHECK(r[k] == Approx(expected[k]).margin(1e-12));
+    const double error = jacobianError(f, blocks, manifolds);
+    INFO("largest Jacobian error " << error);
+    CHECK(error < 1e-6);
+  };
+  check(ceres::AutoDiffCostFunction<ZeroVelocityPrior, 3, 9>(new ZeroVelocityPrior{100.0}), {speed}, {nullptr}, {10, -20, 30});
+  check(ceres::AutoDiffCostFunction<HoldPositionPrior, 3, 7>(new HoldPositionPrior{Eigen::Vector3d(1.0, -2.5, 0.0), 200.0}),
+        {pose}, {&pose_manifold}, {0, 100, 100});
+  BiasPrior bias;
+  bias.b0 << 0.01, 0.0, 0.0, 0.1, 0.2, 0.0;
+  bias.inv_sigma << 1, 2, 3, 4, 5, 6;
+  check(ceres::AutoDiffCostFunction<BiasPrior, 6, 9>(new BiasPrior(bias)), {speed}, {nullptr}, {0, 0.04, 0.09, 0, 0, 1.8});
+  // A pose yawed by 0.05 rad from the gauge's: the yaw residual is 0.05 / σ.
+  const efio::SE3 T0(efio::SO3::exp(Eigen::Vector3d(0, 0, -0.05)) * T.so3(), T.translation() - Eigen::Vector3d(0.01, 0, 0));
+  check(ceres::AutoDiffCostFunction<GaugePrior, 4, 7>(new GaugePrior{T0.quaternion(), T0.translation(), 10.0}), {pose},
+        {&pose_manifold}, {0.1, 0, 0, 0.5});
 }
 
 TEST_CASE("IMU factors alone pull perturbed states back onto the motion", "[backend]") {

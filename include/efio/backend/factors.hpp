@@ -112,6 +112,53 @@ class ImuFactor {
   Eigen::Matrix<double, 15, 15> sqrt_info_;
 };
 
+/// The velocity of a still frame is zero: 3 residuals v / σ (speed block).
+struct ZeroVelocityPrior {
+  double inv_sigma;
+  template <class T>
+  bool operator()(const T* speed, T* r) const {
+    for (int k = 0; k < 3; ++k) r[k] = speed[k] * T(inv_sigma);
+    return true;
+  }
+};
+
+/// A held position (a hover): (p − p_hold) / σ (pose block).
+struct HoldPositionPrior {
+  Eigen::Vector3d p;
+  double inv_sigma;
+  template <class T>
+  bool operator()(const T* pose, T* r) const {
+    for (int k = 0; k < 3; ++k) r[k] = (pose[4 + k] - T(p[k])) * T(inv_sigma);
+    return true;
+  }
+};
+
+/// The first frame's biases: (b − b0) / σ (speed block).
+struct BiasPrior {
+  Eigen::Matrix<double, 6, 1> b0, inv_sigma;
+  template <class T>
+  bool operator()(const T* speed, T* r) const {
+    for (int k = 0; k < 6; ++k) r[k] = (speed[3 + k] - T(b0[k])) * T(inv_sigma[k]);
+    return true;
+  }
+};
+
+/// The gauge: the first pose's position and yaw, (t − t0, yaw(q q0⁻¹)) / σ, with the yaw
+/// the z component of the rotation vector (W has z up).
+struct GaugePrior {
+  Eigen::Quaterniond q0;
+  Eigen::Vector3d t0;
+  double inv_sigma;
+  template <class T>
+  bool operator()(const T* pose, T* r) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> q(pose);
+    const Eigen::Matrix<T, 3, 1> w = detail::logQuaternion<T>(q * q0.cast<T>().conjugate());
+    for (int k = 0; k < 3; ++k) r[k] = (pose[4 + k] - T(t0[k])) * T(inv_sigma);
+    r[3] = w[2] * T(inv_sigma);
+    return true;
+  }
+};
+
 /// The reprojection error of a landmark in one camera of the rig: z − π(T_C_B T_B_W p_W),
 /// whitened by 1/σ (pixels), per sensor. The most numerous residual, so its Jacobians are
 /// analytic (automatic differentiation made it most of the backend's time): with the

@@ -224,28 +224,9 @@ class CeresSlidingWindow {
     Eigen::Vector2d px;
   };
 
-  // The velocity of a still frame is zero: 3 residuals v / σ.
-  struct ZeroVelocity {
-    double inv_sigma;
-    template <class T>
-    bool operator()(const T* speed, T* r) const {
-      for (int k = 0; k < 3; ++k) r[k] = speed[k] * T(inv_sigma);
-      return true;
-    }
-  };
-  // A held position: (p − p_hold) / σ.
-  struct HoldPosition {
-    Eigen::Vector3d p;
-    double inv_sigma;
-    template <class T>
-    bool operator()(const T* pose, T* r) const {
-      for (int k = 0; k < 3; ++k) r[k] = (pose[4 + k] - T(p[k])) * T(inv_sigma);
-      return true;
-    }
-  };
   // The hold prior of a frame, its residuals scaled by `weight`.
   ceres::CostFunction* holdFactor(const Frame& f, double weight) const {
-    return new ceres::AutoDiffCostFunction<HoldPosition, 3, 7>(new HoldPosition{*f.hold, weight / p_.hold_sigma});
+    return new ceres::AutoDiffCostFunction<HoldPositionPrior, 3, 7>(new HoldPositionPrior{*f.hold, weight / p_.hold_sigma});
   }
   // For the marginalisation, the hold prior linearised with its Cauchy weight at the
   // current estimate (iteratively reweighted least squares): a hold the optimisation
@@ -254,31 +235,6 @@ class CeresSlidingWindow {
     const double s = ((fromBlock(f.pose.data()).translation() - *f.hold) / p_.hold_sigma).squaredNorm();
     return holdFactor(f, std::sqrt(1.0 / (1.0 + s)));
   }
-
-  // The first frame's biases: (b − b0) / σ.
-  struct BiasPrior {
-    Eigen::Matrix<double, 6, 1> b0, inv_sigma;
-    template <class T>
-    bool operator()(const T* speed, T* r) const {
-      for (int k = 0; k < 6; ++k) r[k] = (speed[3 + k] - T(b0[k])) * T(inv_sigma[k]);
-      return true;
-    }
-  };
-  // The gauge: the first pose's position and yaw, (t − t0, yaw(q0⁻¹ q)) / σ, with the yaw
-  // the z component of the rotation vector (W has z up).
-  struct GaugePrior {
-    Eigen::Quaterniond q0;
-    Eigen::Vector3d t0;
-    double inv_sigma;
-    template <class T>
-    bool operator()(const T* pose, T* r) const {
-      const Eigen::Map<const Eigen::Quaternion<T>> q(pose);
-      const Eigen::Matrix<T, 3, 1> w = detail::logQuaternion<T>(q * q0.cast<T>().conjugate());
-      for (int k = 0; k < 3; ++k) r[k] = (pose[4 + k] - T(t0[k])) * T(inv_sigma);
-      r[3] = w[2] * T(inv_sigma);
-      return true;
-    }
-  };
 
   ceres::CostFunction* reprojection(const Obs& o) const {
     const auto& cam = rig_.camera(static_cast<std::size_t>(o.sensor));
@@ -315,7 +271,7 @@ class CeresSlidingWindow {
       }
       if (only && only != &b) continue;
       if (b.still && b.inertial)
-        out.push_back({new ceres::AutoDiffCostFunction<ZeroVelocity, 3, 9>(new ZeroVelocity{1.0 / p_.zero_velocity_sigma}),
+        out.push_back({new ceres::AutoDiffCostFunction<ZeroVelocityPrior, 3, 9>(new ZeroVelocityPrior{1.0 / p_.zero_velocity_sigma}),
                        {b.speed.data()}});
       if (b.gauge && b.inertial) {
         BiasPrior prior;
