@@ -55,7 +55,7 @@ class Aedat2Reader final : public Reader {
     info.has_imu = scanForImu();
   }
 
-  bool next(Items& out) override {
+  bool next(Batch& out) override {
     if (file_.atEnd()) return false;
     const std::size_t n = std::min<std::uint64_t>(kRecordsPerRead, file_.remaining() / 8);
     const std::uint64_t at = file_.offset();

@@ -45,7 +45,7 @@ class Aedat31Reader final : public Reader {
     scanTypes();
   }
 
-  bool next(Items& out) override {
+  bool next(Batch& out) override {
     if (file_.atEnd()) return false;
     const std::uint64_t at = file_.offset();
     const PacketHeader header = packetHeader();

@@ -108,7 +108,7 @@ class Aedat4Reader final : public Reader {
     }
   }
 
-  bool next(Items& out) override {
+  bool next(Batch& out) override {
     if (file_.offset() >= end_) return false;
     const std::uint64_t at = file_.offset();
     std::uint8_t head[8];
@@ -189,7 +189,7 @@ class Aedat4Reader final : public Reader {
     return flatbuffers::GetSizePrefixedRoot<T>(data.data());
   }
 
-  void decode(const Stream& s, const std::vector<std::uint8_t>& data, std::uint64_t at, std::int32_t id, Items& out) {
+  void decode(const Stream& s, const std::vector<std::uint8_t>& data, std::uint64_t at, std::int32_t id, Batch& out) {
     const auto bad = [&](const std::string& what) { file_.fail(at, "packet of stream " + std::to_string(id) + ": " + what); };
     if (s.type == "EVTS") {
       if (!options_.read_events) return;

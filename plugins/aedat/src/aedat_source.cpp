@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <utility>
 
 #include "reader.hpp"
 
@@ -11,7 +12,7 @@ namespace efio::aedat {
 struct AedatSource::Impl {
   std::unique_ptr<detail::Reader> reader;
   AedatOptions options;
-  detail::Items pending;  // read, not yet handed out
+  Batch pending;  // read, not yet handed out
   bool done = false;
   Timestamp last_event = std::numeric_limits<Timestamp>::min();
   Timestamp last_imu = std::numeric_limits<Timestamp>::min();
@@ -70,31 +71,29 @@ void keepOrdered(std::vector<T>& items, Timestamp& last, bool tolerate, std::siz
   items.resize(kept);
 }
 
-Timestamp newest(const detail::Items& p) {
-  Timestamp t = std::numeric_limits<Timestamp>::min();
-  if (!p.events.empty()) t = std::max(t, p.events.back().t);
-  if (!p.imu.empty()) t = std::max(t, p.imu.back().t);
-  if (!p.frames.empty()) t = std::max(t, p.frames.back().t);
-  return t;
-}
-Timestamp oldest(const detail::Items& p) {
-  Timestamp t = std::numeric_limits<Timestamp>::max();
-  if (!p.events.empty()) t = std::min(t, p.events.front().t);
-  if (!p.imu.empty()) t = std::min(t, p.imu.front().t);
-  if (!p.frames.empty()) t = std::min(t, p.frames.front().t);
-  return t;
+// From the oldest to the newest item of a non-empty batch, over all streams.
+Duration span(const Batch& b) {
+  Timestamp oldest = std::numeric_limits<Timestamp>::max(), newest = std::numeric_limits<Timestamp>::min();
+  const auto cover = [&](const auto& items) {
+    if (items.empty()) return;
+    oldest = std::min(oldest, items.front().t);
+    newest = std::max(newest, items.back().t);
+  };
+  cover(b.events);
+  cover(b.imu);
+  cover(b.frames);
+  return newest - oldest;
 }
 
 }  // namespace
 
 std::optional<Batch> AedatSource::next() {
   Impl& m = *impl_;
-  detail::Items& p = m.pending;
+  Batch& p = m.pending;
   // Read packets until the pending items span a batch (or the file ends).
-  detail::Items packet;
-  while (!m.done && (p.events.empty() && p.imu.empty() && p.frames.empty() ? true
-                                                                            : newest(p) - oldest(p) < m.options.batch_duration)) {
-    packet.clear();
+  Batch packet;
+  while (!m.done && (p.empty() || span(p) < m.options.batch_duration)) {
+    packet = {};
     if (!m.reader->next(packet)) {
       m.done = true;
       break;
@@ -107,13 +106,8 @@ std::optional<Batch> AedatSource::next() {
     p.imu.insert(p.imu.end(), packet.imu.begin(), packet.imu.end());
     for (auto& f : packet.frames) p.frames.push_back(std::move(f));
   }
-  if (p.events.empty() && p.imu.empty() && p.frames.empty()) return std::nullopt;
-  Batch b;
-  b.events = std::move(p.events);
-  b.imu = std::move(p.imu);
-  b.frames = std::move(p.frames);
-  p.clear();
-  return b;
+  if (p.empty()) return std::nullopt;
+  return std::exchange(p, Batch{});
 }
 
 }  // namespace efio::aedat

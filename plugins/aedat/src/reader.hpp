@@ -10,25 +10,13 @@
 #include <vector>
 
 #include "efio/core/error.hpp"
+#include "efio/imu/noise.hpp"
 #include "efio/plugins/aedat/aedat_source.hpp"
 
 namespace efio::aedat::detail {
 
-constexpr double kGravity = 9.81;  // m/s² per g, as the IMU's datasheet scale
+using imu::kGravity;  // m/s² per g
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
-
-
-/// The items of one packet (or of one run of words), in file order.
-struct Items {
-  EventArray events;
-  std::vector<ImuSample> imu;
-  std::vector<Frame> frames;
-  void clear() {
-    events.clear();
-    imu.clear();
-    frames.clear();
-  }
-};
 
 class File {
  public:
@@ -59,7 +47,7 @@ class File {
     read(b.data(), n, what);
     return b;
   }
-  /// One header line ('\n' included), at most 64 KiB.
+  /// One header line, without its '\n'.
   std::string line() {
     std::string s;
     std::getline(in_, s);
@@ -98,8 +86,9 @@ inline std::uint32_t bigEndian32(const std::uint8_t* p) {
 class Reader {
  public:
   virtual ~Reader() = default;
-  /// Appends the next packet's items; false at the end of the data.
-  virtual bool next(Items& out) = 0;
+  /// Appends the next packet's events, IMU samples and frames, in file order; false at
+  /// the end of the data.
+  virtual bool next(Batch& out) = 0;
   SourceInfo info;
   AedatCounts counts;
 };
