@@ -250,18 +250,20 @@ int main(int argc, char** argv) {
       estimator::applyParams(o.params, p);
     }
     std::optional<Recorded> recorded;
+    std::unique_ptr<Source> opened;  // the dataset, opened once for its sensor size; the first mode reads it
     camera::Rig rig;
     if (o.dataset.empty()) {
       if (o.sim_duration < 4.0) throw ConfigError("--sim-duration must be at least 4 s");
       recorded = simulate(o);
       rig = recorded->rig;
     } else {
-      rig = datasetRig(o, examples::openDataset(o.dataset)->info());
+      opened = examples::openDataset(o.dataset);
+      rig = datasetRig(o, opened->info());
       for (const auto& w : rig.warnings) std::cerr << "efio_run: warning: " << w << '\n';
     }
     auto source = [&]() -> std::unique_ptr<Source> {
       if (recorded) return std::make_unique<MemorySource>(recorded->info, recorded->all);
-      auto s = examples::openDataset(o.dataset);
+      auto s = opened ? std::move(opened) : examples::openDataset(o.dataset);
       const auto& info = s->info();
       for (std::size_t role : {camera::kEventCamera, camera::kStandardCamera}) {
         const auto& c = rig.camera(role).camera;
