@@ -29,8 +29,8 @@ catch_discover_tests(efio_unit_tests PROPERTIES LABELS unit)
 
 # Plugin tests: each plugin against fixtures the tests write themselves.
 add_executable(efio_plugin_tests plugins/test_ecd.cpp plugins/test_sim.cpp plugins/test_event_frames.cpp
-  plugins/test_frontend.cpp plugins/test_sliding_window.cpp plugins/test_aedat.cpp)
-target_link_libraries(efio_plugin_tests PRIVATE efio::ecd efio::sim efio::aedat efio_catch_main lz4 zstd)
+  plugins/test_frontend.cpp plugins/test_sliding_window.cpp plugins/test_aedat.cpp plugins/test_davis.cpp)
+target_link_libraries(efio_plugin_tests PRIVATE efio::ecd efio::sim efio::aedat efio::davis efio_catch_main lz4 zstd)
 target_include_directories(efio_plugin_tests PRIVATE ${EFIO_AEDAT_GENERATED_DIR})  # to write AEDAT 4.0 files
 target_compile_definitions(efio_plugin_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 efio_target_warnings(efio_plugin_tests)
@@ -44,8 +44,9 @@ endif()
 if(EFIO_BUILD_EXAMPLES)
   target_sources(efio_plugin_tests PRIVATE plugins/test_programs.cpp)
   target_compile_definitions(efio_plugin_tests PRIVATE EFIO_INSPECT_BIN="$<TARGET_FILE:efio_inspect>"
-                                                       EFIO_RENDER_BIN="$<TARGET_FILE:efio_render>")
-  add_dependencies(efio_plugin_tests efio_inspect efio_render)
+                                                       EFIO_RENDER_BIN="$<TARGET_FILE:efio_render>"
+                                                       EFIO_RECORD_BIN="$<TARGET_FILE:efio_record>")
+  add_dependencies(efio_plugin_tests efio_inspect efio_render efio_record)
 endif()
 
 # End to end: the estimators on simulated sequences, and efio_run (Release for meaningful numbers).

@@ -3,7 +3,13 @@
 
 #include <fstream>
 
+#include <opencv2/core.hpp>
+
+#include "efio/core/memory_source.hpp"
+#include "efio/plugins/davis/decoder.hpp"
+#include "efio/plugins/ecd/ecd_source.hpp"
 #include "efio/plugins/ecd/ecd_writer.hpp"
+#include "davis_stream.hpp"
 #include "../test_helpers.hpp"
 
 namespace fs = std::filesystem;
@@ -105,4 +111,60 @@ TEST_CASE("efio_inspect reads the real AEDAT 4.0 recording", "[inspect][aedat][r
   CHECK_THAT(r.output, Catch::Matches("[\\s\\S]*\nevents +117667 [\\s\\S]*"));
   CHECK_THAT(r.output, Catch::Matches("[\\s\\S]*\nimu +130 [\\s\\S]*"));
   CHECK_THAT(r.output, Catch::Matches("[\\s\\S]*\nframes +3 [\\s\\S]*"));
+}
+
+namespace {
+Run record(const std::string& args) { return efio::test::runProgram(EFIO_RECORD_BIN, args); }
+}  // namespace
+
+TEST_CASE("efio_record --raw-in decodes a DAVIS346 capture to an ECD folder the ECD plugin reads back", "[record][davis]") {
+  // 0.5 s: events everywhere on the sensor, IMU at 1 kHz, frames at 25 Hz, a timestamp reset.
+  efio::test::DavisStream s;
+  s.reset();
+  for (int ms = 0; ms < 500; ++ms) {
+    for (int k = 0; k < 20; ++k) s.event(ms * 1000 + k * 37, (ms * 13 + k * 17) % 346, (ms * 7 + k * 11) % 260, k % 3 == 0);
+    s.imu(ms * 1000 + 900, {std::int16_t(ms), std::int16_t(-ms), 8192}, 0, {std::int16_t(3 * ms), 0, -100});
+    if (ms % 40 == 0)
+      s.frame(ms * 1000 + 901, ms * 1000 + 902, ms * 1000 + 903, 346, 260, [](int, int) { return 700; },
+              [ms](int x, int y) { return 700 - (x + y + ms) % 512; });
+  }
+  const auto dir = efio::test::scratchDir("record-raw");
+  const auto raw = dir / "capture.raw";
+  std::ofstream(raw, std::ios::binary).write(reinterpret_cast<const char*>(s.bytes.data()), std::streamsize(s.bytes.size()));
+  const Run r = record("--raw-in " + raw.string() + " --chip davis346 --out " + (dir / "ecd").string());
+  INFO(r.output);
+  REQUIRE(r.status == 0);
+  CHECK_THAT(r.output, Catch::Contains("10000 events, 13 frames, 500 IMU samples over 0.500 s"));
+
+  efio::davis::DecoderOptions o;
+  o.chip = efio::davis::Chip::Davis346;
+  efio::davis::DavisDecoder d(o);
+  efio::Batch expected;
+  d.feed(s.bytes, expected);
+  efio::ecd::EcdSource ecd(dir / "ecd");
+  const efio::Batch got = efio::readAll(ecd);
+  CHECK(got.events == expected.events);
+  REQUIRE(got.imu.size() == expected.imu.size());
+  for (std::size_t i = 0; i < got.imu.size(); ++i) {
+    CHECK(got.imu[i].t == expected.imu[i].t);
+    CHECK((got.imu[i].acc - expected.imu[i].acc).norm() < 1e-12);
+    CHECK((got.imu[i].gyro - expected.imu[i].gyro).norm() < 1e-12);
+  }
+  REQUIRE(got.frames.size() == expected.frames.size());
+  for (std::size_t i = 0; i < got.frames.size(); ++i) {
+    CHECK(got.frames[i].t == expected.frames[i].t);
+    CHECK(cv::norm(got.frames[i].image, expected.frames[i].image, cv::NORM_INF) == 0);
+  }
+}
+
+TEST_CASE("efio_record rejects bad arguments and bad captures with one clear line", "[record][davis]") {
+  CHECK(record("--out x").output == "efio_record: give either --davis or --raw-in FILE (see --help)\n");
+  CHECK(record("--raw-in x --out y").output == "efio_record: --raw-in needs --chip davis240c or davis346\n");
+  CHECK(record("--raw-in /nonexistent/c.raw --chip davis346 --out " + efio::test::scratchDir("record-bad").string()).output ==
+        "efio_record: /nonexistent/c.raw: cannot open\n");
+  CHECK(record("--raw-in x --chip edvs --out y").output ==
+        "efio_record: unknown DAVIS chip 'edvs' (expected davis240c or davis346)\n");
+  const Run live = record("--davis --out " + efio::test::scratchDir("record-live").string());
+  CHECK(live.status == 1);
+  CHECK(live.output == "efio_record: no DAVIS camera found (vendor 0x152A, products 0x841A/0x841B)\n");
 }
