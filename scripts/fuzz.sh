@@ -35,9 +35,13 @@ declare -A extra=(
   [fuzz_calibration]="config/davis-ijrr17/DAVIS-IJRR17.yaml config/davis-ijrr17/davis_mpu6150.yaml"
   [fuzz_ecd]=""
   [fuzz_parse]=""
+  [fuzz_davis]=""
+  [fuzz_rosbag]=""
 )
 status=0
-for target in fuzz_parse fuzz_calibration fuzz_ecd fuzz_aedat; do
+targets=(fuzz_parse fuzz_calibration fuzz_ecd fuzz_aedat fuzz_davis)
+[ -x "$bin/fuzz_rosbag" ] && targets+=(fuzz_rosbag)  # built when rosbag_storage is installed
+for target in "${targets[@]}"; do
   corpus="$work/$target"
   mkdir -p "$corpus"
   cp tests/fuzz/corpus/"${target#fuzz_}"/* "$corpus"/ 2>/dev/null || true

@@ -130,6 +130,16 @@ TEST_CASE("bad bags give a clear error naming the bag and topic", "[rosbag]") {
     CHECK_THROWS_WITH(readAll(*std::make_unique<RosbagSource>(cut)),
                       Catch::StartsWith(cut + ": cannot read ROS bag (truncated or corrupt?): "));
   }
+  SECTION("a corrupt record length (rosbag_storage would allocate 4 GiB: found by fuzz_rosbag)") {
+    const auto full = writeBag(dir, smallSequence());
+    std::fstream f(full, std::ios::binary | std::ios::in | std::ios::out);
+    f.seekp(13);  // the bag header record's header length, after "#ROSBAG V2.0\n"
+    const unsigned char huge[4] = {0x00, 0xFF, 0xFF, 0xFF};
+    f.write(reinterpret_cast<const char*>(huge), 4);
+    f.close();
+    CHECK_THROWS_WITH(RosbagSource(full), full + ": cannot read ROS bag (truncated or corrupt?): byte 13: record header length "
+                                                 "4294967040 beyond the end of the file");
+  }
   SECTION("a topic of the wrong type") {
     const auto path = (dir / "wrong.bag").string();
     {

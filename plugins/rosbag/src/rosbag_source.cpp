@@ -9,6 +9,7 @@
 
 #include "efio/io/parse.hpp"
 #include "efio/plugins/rosbag/ros_messages.hpp"
+#include "bag_structure.hpp"
 #include "raw_message.hpp"
 
 namespace efio::bag {
@@ -139,6 +140,7 @@ RosbagSource::RosbagSource(const fs::path& path, RosbagOptions options) : impl_(
   if (options.batch_duration <= 0) throw ConfigError("RosbagSource: batch_duration must be positive");
   info_.name = s.path;
   std::map<std::string, std::string> types;  // topic -> datatype
+  detail::BagStructure{s.path};  // before rosbag_storage trusts the file's lengths
   try {
     s.bag.open(s.path, ::rosbag::bagmode::Read);
     ::rosbag::View all(s.bag);

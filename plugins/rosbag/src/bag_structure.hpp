@@ -1,0 +1,149 @@
+#pragma once
+// Checks a ROS 1 bag's record structure before rosbag_storage reads it. rosbag_storage
+// trusts the lengths in the file: a corrupt length makes it allocate up to 4 GiB or read
+// past its buffers (found by tests/fuzz/fuzz_rosbag). Every record is
+//   int32 header_len, header (fields: int32 len, "name=value"), int32 data_len, data
+// and a chunk's data holds such records again (when stored uncompressed).
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "efio/core/error.hpp"
+
+namespace efio::bag::detail {
+
+class BagStructure {
+ public:
+  /// Largest uncompressed chunk accepted (rosbag writes 768 KiB chunks by default).
+  static constexpr std::uint32_t kMaxChunk = 256u << 20;
+
+  explicit BagStructure(const std::string& path) : path_(path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw FileError(path, "cannot open file");
+    in.seekg(0, std::ios::end);
+    const auto size = static_cast<std::uint64_t>(in.tellg());
+    in.seekg(0);
+    constexpr std::uint64_t kMagic = 13;
+    char magic[kMagic] = {};
+    in.read(magic, kMagic);
+    if (!in || std::string_view(magic, kMagic) != "#ROSBAG V2.0\n") return;  // rosbag_storage says what it is not
+    std::uint64_t at = kMagic;
+    std::vector<char> header, data;
+    while (at < size) {
+      const std::uint32_t header_len = length(in, at, size, "record header length");
+      header.resize(header_len);
+      read(in, header.data(), header_len);
+      const std::uint8_t op = fields(header, at + 4);
+      const std::uint64_t data_at = at + 4 + header_len;
+      const std::uint32_t data_len = length(in, data_at, size, "record data length");
+      if (op == kChunk) {
+        const std::string compression = field(header, "compression");
+        const std::uint32_t chunk_size = u32(header, "size", at + 4);
+        if (chunk_size > kMaxChunk) fail(at, "chunk of " + std::to_string(chunk_size) + " bytes (limit " + std::to_string(kMaxChunk) + ")");
+        if (compression == "none") {
+          if (chunk_size != data_len) fail(at, "uncompressed chunk of " + std::to_string(chunk_size) + " bytes holds " + std::to_string(data_len));
+          data.resize(data_len);
+          read(in, data.data(), data_len);
+          inner(data, data_at + 4);
+        } else {
+          in.seekg(static_cast<std::streamoff>(data_at + 4 + data_len));
+        }
+      } else {
+        if (op == kBagHeader && u64(header, "index_pos", at + 4) > size) fail(at, "index position beyond the end of the file");
+        in.seekg(static_cast<std::streamoff>(data_at + 4 + data_len));
+      }
+      at = data_at + 4 + data_len;
+    }
+  }
+
+ private:
+  static constexpr std::uint8_t kBagHeader = 0x03, kChunk = 0x05;
+
+  [[noreturn]] void fail(std::uint64_t at, const std::string& what) const {
+    throw FileError(path_, "cannot read ROS bag (truncated or corrupt?): byte " + std::to_string(at) + ": " + what);
+  }
+  void read(std::ifstream& in, char* out, std::size_t n) const {
+    in.read(out, static_cast<std::streamsize>(n));
+    if (!in) throw FileError(path_, "read error");
+  }
+  std::uint32_t length(std::ifstream& in, std::uint64_t at, std::uint64_t size, const char* what) const {
+    if (size - at < 4) fail(at, std::string(what) + " cut short");
+    unsigned char b[4];
+    read(in, reinterpret_cast<char*>(b), 4);
+    const std::uint32_t n = std::uint32_t{b[0]} | (std::uint32_t{b[1]} << 8) | (std::uint32_t{b[2]} << 16) | (std::uint32_t{b[3]} << 24);
+    if (n > size - at - 4) fail(at, std::string(what) + " " + std::to_string(n) + " beyond the end of the file");
+    return n;
+  }
+  // Checks the header's field lengths; returns its op code (0 when absent).
+  std::uint8_t fields(const std::vector<char>& h, std::uint64_t at) const {
+    std::uint8_t op = 0;
+    bool has_op = false;
+    for (std::size_t i = 0; i < h.size();) {
+      if (h.size() - i < 4) fail(at + i, "header field length cut short");
+      std::uint32_t n;
+      std::memcpy(&n, h.data() + i, 4);
+      if (n > h.size() - i - 4) fail(at + i, "header field of " + std::to_string(n) + " bytes beyond its header");
+      const std::string_view f(h.data() + i + 4, n);
+      const auto eq = f.find('=');
+      if (eq == std::string_view::npos) fail(at + i, "header field without '='");
+      if (f.substr(0, eq) == "op") {
+        if (f.size() != eq + 2) fail(at + i, "op field of " + std::to_string(f.size() - eq - 1) + " bytes");
+        op = static_cast<std::uint8_t>(f[eq + 1]);
+        has_op = true;
+      }
+      i += 4 + n;
+    }
+    if (!has_op) fail(at, "record without an op field");
+    return op;
+  }
+  static std::string field(const std::vector<char>& h, std::string_view name) {
+    for (std::size_t i = 0; i + 4 <= h.size();) {
+      std::uint32_t n;
+      std::memcpy(&n, h.data() + i, 4);
+      const std::string_view f(h.data() + i + 4, n);
+      if (f.size() > name.size() && f.substr(0, name.size()) == name && f[name.size()] == '=')
+        return std::string(f.substr(name.size() + 1));
+      i += 4 + n;
+    }
+    return {};
+  }
+  std::uint32_t u32(const std::vector<char>& h, std::string_view name, std::uint64_t at) const {
+    const std::string v = field(h, name);
+    if (v.size() != 4) fail(at, "field '" + std::string(name) + "' is not 4 bytes");
+    std::uint32_t x;
+    std::memcpy(&x, v.data(), 4);
+    return x;
+  }
+  std::uint64_t u64(const std::vector<char>& h, std::string_view name, std::uint64_t at) const {
+    const std::string v = field(h, name);
+    if (v.size() != 8) fail(at, "field '" + std::string(name) + "' is not 8 bytes");
+    std::uint64_t x;
+    std::memcpy(&x, v.data(), 8);
+    return x;
+  }
+  // The records inside an uncompressed chunk.
+  void inner(const std::vector<char>& d, std::uint64_t at) const {
+    std::vector<char> h;
+    for (std::size_t i = 0; i < d.size();) {
+      auto len = [&](std::size_t j, const char* what) {
+        if (d.size() - j < 4) fail(at + j, std::string(what) + " cut short");
+        std::uint32_t n;
+        std::memcpy(&n, d.data() + j, 4);
+        if (n > d.size() - j - 4) fail(at + j, std::string(what) + " " + std::to_string(n) + " beyond its chunk");
+        return n;
+      };
+      const std::uint32_t header_len = len(i, "record header length");
+      h.assign(d.data() + i + 4, d.data() + i + 4 + header_len);
+      fields(h, at + i + 4);
+      const std::size_t data_at = i + 4 + header_len;
+      i = data_at + 4 + len(data_at, "record data length");
+    }
+  }
+
+  std::string path_;
+};
+
+}  // namespace efio::bag::detail
