@@ -17,7 +17,7 @@ efio_program(efio_calib efio_calib.cpp efio::core)
 efio_program(efio_inspect efio_inspect.cpp efio_datasets)
 efio_program(efio_sim efio_sim.cpp efio::sim efio::ecd)
 efio_program(efio_render efio_render.cpp efio::ecd)
-efio_program(efio_run efio_run.cpp efio::estimator efio::sim efio_datasets)
+efio_program(efio_run efio_run.cpp efio::estimator efio::sim efio::davis efio_datasets)
 efio_program(efio_eval efio_eval.cpp efio::core)
 efio_program(efio_record efio_record.cpp efio::davis efio::ecd)
 # A user-composed variant (docs/writing-a-policy.md): compiled in CI.

@@ -2,6 +2,9 @@
 // accuracy against ground truth, the speed, and pictures.
 //   efio_run [--dataset PATH] [--mode efi|ei|fi|all] [--calib FILE [--imu FILE]]
 //            [--params FILE.yaml] [--out DIR] [--threads N] [--print-params]
+//   efio_run --live davis --calib FILE [--serial S] [--mode efi|ei|fi]   (Ctrl-C stops)
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +21,7 @@
 #include "efio/eval/metrics.hpp"
 #include "efio/io/calibration.hpp"
 #include "efio/io/trajectory.hpp"
+#include "efio/plugins/davis/davis_source.hpp"
 #include "efio/plugins/sim/simulator.hpp"
 
 namespace fs = std::filesystem;
@@ -26,7 +30,10 @@ using namespace efio;
 namespace {
 
 const char* kUsage = R"(usage: efio_run [options]
-  --dataset PATH     an ECD folder or a ROS bag (default: the built-in simulated sequence)
+  --dataset PATH     an ECD folder, an AEDAT file or a ROS bag (default: the built-in simulated sequence)
+  --live davis       the live DAVIS camera (needs --calib; one mode, default efi; Ctrl-C stops);
+                     prints each pose as "t px py pz qx qy qz qw" on stdout
+  --serial S         with --live: the camera's serial number, when several are plugged in
   --mode M           efi (events+frames+IMU), ei, fi, or all (default: all)
   --calib FILE       Kalibr camchain-imucam YAML, ze rig YAML or ECD calib.txt
                      (default: the dataset's camchain-imucam.yaml + imu.yaml, else calib.txt)
@@ -42,8 +49,11 @@ const char* kUsage = R"(usage: efio_run [options]
   --print-params     print every parameter with its default and exit
 )";
 
+std::atomic<bool> g_stop{false};
+extern "C" void onSignal(int) { g_stop = true; }
+
 struct Options {
-  std::string dataset, mode = "all", calib, imu, params, out = "efio_out";
+  std::string dataset, mode = "all", calib, imu, params, out = "efio_out", live, serial;
   int threads = 1;
   double sim_duration = 10.0;
   std::string sim_scene = "poster", sim_motion = "6dof";
@@ -99,7 +109,14 @@ ModeReport runMode(Source& source, const camera::Rig& rig, const Options& o, dou
   examples::Progress progress(std::string("mode ") + C::name, expected);
   estimator::RunOptions ro;
   ro.expected_duration = expected;
-  ro.progress = [&](double done, double) { progress.update(done); };
+  if (o.live.empty()) ro.progress = [&](double done, double) { progress.update(done); };
+  else
+    ro.on_output = [](const estimator::Output& x) {
+      const auto& p = x.T_W_C.translation();
+      const auto& q = x.T_W_C.quaternion();
+      std::printf("%.9f %.6f %.6f %.6f %.6f %.6f %.6f %.6f\n", nsToSeconds(x.t), p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w());
+      std::fflush(stdout);
+    };
   ModeReport r{C::name, estimator::run<C>(source, rig, p, ro), std::nullopt};
   progress.finish();
   if (!r.run.ground_truth.empty() && r.run.estimate.size() >= 2) {
@@ -215,6 +232,8 @@ int main(int argc, char** argv) {
         return argv[++i];
       };
       if (a == "--dataset") o.dataset = value();
+      else if (a == "--live") o.live = value();
+      else if (a == "--serial") o.serial = value();
       else if (a == "--mode") o.mode = value();
       else if (a == "--calib") o.calib = value();
       else if (a == "--imu") o.imu = value();
@@ -242,6 +261,12 @@ int main(int argc, char** argv) {
         throw ConfigError("unknown option '" + a + "' (see --help)");
       }
     }
+    if (!o.live.empty()) {
+      if (o.live != "davis") throw ConfigError("--live supports 'davis' only, not '" + o.live + "'");
+      if (!o.dataset.empty()) throw ConfigError("give --live or --dataset, not both");
+      if (o.calib.empty()) throw ConfigError("--live davis needs --calib (the camera's calibration file)");
+      if (o.mode == "all") o.mode = "efi";  // a live stream is run once
+    }
     if (o.mode != "all" && o.mode != "efi" && o.mode != "ei" && o.mode != "fi")
       throw ConfigError("--mode must be efi, ei, fi or all, not '" + o.mode + "'");
     if (o.threads < 1 || o.threads > 2) throw ConfigError("--threads must be 1 or 2");
@@ -252,7 +277,17 @@ int main(int argc, char** argv) {
     std::optional<Recorded> recorded;
     std::unique_ptr<Source> opened;  // the dataset, opened once for its sensor size; the first mode reads it
     camera::Rig rig;
-    if (o.dataset.empty()) {
+    if (!o.live.empty()) {
+      std::signal(SIGINT, onSignal);
+      std::signal(SIGTERM, onSignal);
+      davis::DavisOptions d;
+      d.serial = o.serial;
+      d.stop = &g_stop;
+      opened = std::make_unique<davis::DavisSource>(d);
+      std::fprintf(stderr, "efio_run: live from %s; Ctrl-C stops\n", opened->info().name.c_str());
+      rig = datasetRig(o, opened->info());
+      for (const auto& w : rig.warnings) std::cerr << "efio_run: warning: " << w << '\n';
+    } else if (o.dataset.empty()) {
       if (o.sim_duration < 4.0) throw ConfigError("--sim-duration must be at least 4 s");
       recorded = simulate(o);
       rig = recorded->rig;

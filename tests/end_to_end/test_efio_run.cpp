@@ -177,3 +177,11 @@ TEST_CASE("efio_run stops with one clear line on bad input", "[e2e][programs]") 
     CHECK(r.output.find("backend.frames: 3") != std::string::npos);
   }
 }
+
+TEST_CASE("efio_run --live davis without a camera, or without a calibration, stops with one line", "[e2e][programs][davis]") {
+  CHECK(efioRun("--live davis").output == "efio_run: --live davis needs --calib (the camera's calibration file)\n");
+  CHECK(efioRun("--live usb3 --calib x.yaml").output == "efio_run: --live supports 'davis' only, not 'usb3'\n");
+  const Run r = efioRun("--live davis --calib " + efio::test::sourcePath("config/davis-ijrr17/DAVIS-IJRR17.yaml"));
+  CHECK(r.status == 1);
+  CHECK(r.output == "efio_run: no DAVIS camera found (vendor 0x152A, products 0x841A/0x841B)\n");
+}

@@ -16,6 +16,8 @@ struct RunOptions {
   /// Called after every bundle with the time done and the whole span (s), for progress.
   std::function<void(double done, double total)> progress;
   double expected_duration = 0;  ///< s, for progress (0: unknown)
+  /// Called with every output as it is produced (a live camera's poses, say).
+  std::function<void(const Output&)> on_output;
 };
 
 struct RunResult {
@@ -47,6 +49,7 @@ RunResult run(Source& source, const camera::Rig& rig, const Params<C>& params, c
   Timestamp last = 0;
   auto take = [&](std::vector<Output> outs) {
     for (auto& x : outs) {
+      if (o.on_output) o.on_output(x);
       r.estimate.push_back({x.t, x.T_W_C});
       r.outputs.push_back(std::move(x));
     }
