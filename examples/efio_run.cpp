@@ -314,6 +314,8 @@ int main(int argc, char** argv) {
     auto one = [&]<class C>() {
       auto s = source();
       reports.push_back(runMode<C>(*s, rig, o, expected));
+      if (const auto n = reports.back().run.dropped.invalid_imu)
+        std::cerr << "efio_run: mode " << C::name << ": " << n << " IMU sample(s) rejected (non-finite or beyond 200 m/s², 40 rad/s)\n";
       if (const auto& stats = reports.back().run.stats; !stats.initialized_at)
         std::cerr << "efio_run: mode " << C::name << ": never initialised (" << stats.init_message << ")\n";
       if (!reports.back().metrics && reports.back().run.ground_truth.empty())

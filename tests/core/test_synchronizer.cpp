@@ -138,7 +138,7 @@ TEST_CASE("fixed-rate and event-count clocks without frames", "[synchronizer]") 
   }
 }
 
-TEST_CASE("out-of-order and non-finite samples are errors, or dropped and counted", "[synchronizer]") {
+TEST_CASE("out-of-order samples are errors, or dropped and counted", "[synchronizer]") {
   efio::Batch all = sequence(0.3);
   std::swap(all.imu[100], all.imu[101]);
   {
@@ -154,11 +154,26 @@ TEST_CASE("out-of-order and non-finite samples are errors, or dropped and counte
     drain(sync);
     CHECK(sync.dropped().imu == 1);
   }
-  efio::Batch nan = sequence(0.3);
-  nan.imu[50].gyro.y() = std::numeric_limits<double>::quiet_NaN();
-  MemorySource source({"memory"}, nan);
+}
+
+TEST_CASE("non-finite and absurd IMU samples are rejected and counted, never delivered", "[synchronizer]") {
+  efio::Batch bad = sequence(0.3);
+  bad.imu[50].gyro.y() = std::numeric_limits<double>::quiet_NaN();
+  bad.imu[60].acc.x() = 1e6;  // m/s²: a corrupt sample, far beyond any MPU's 16 g
+  bad.imu[70].gyro.z() = -41.0;  // rad/s, beyond the 40 rad/s bound
+  MemorySource source({"memory"}, bad);
   Synchronizer sync(source);
-  CHECK_THROWS_WITH(drain(sync), "memory: imu: non-finite sample at t = 0.049850000 s");
+  std::size_t delivered_beyond = 0, samples = 0;
+  while (auto b = sync.next())
+    for (const auto& s : b->imu) {
+      ++samples;
+      delivered_beyond += !s.acc.allFinite() || !s.gyro.allFinite() || s.acc.cwiseAbs().maxCoeff() > 200 ||
+                          s.gyro.cwiseAbs().maxCoeff() > 40;
+    }
+  CHECK(delivered_beyond == 0);
+  CHECK(samples > 250);
+  CHECK(sync.dropped().invalid_imu == 3);
+  CHECK(sync.dropped().imu == 0);
 }
 
 TEST_CASE("a synchronizer needs the stream it ticks on", "[synchronizer]") {

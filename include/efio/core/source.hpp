@@ -37,10 +37,12 @@ struct SourceInfo {
   bool has_ground_truth = false;
 };
 
-/// Counts of measurements a source dropped (only in tolerant mode) per stream.
+/// Counts of measurements a source dropped (only in tolerant mode) per stream, and the IMU
+/// samples rejected as non-finite or absurd (always: they must never be integrated).
 struct DropCounts {
   std::size_t events = 0, imu = 0, frames = 0, ground_truth = 0;
-  std::size_t total() const { return events + imu + frames + ground_truth; }
+  std::size_t invalid_imu = 0;
+  std::size_t total() const { return events + imu + frames + ground_truth + invalid_imu; }
 };
 
 class Source {

@@ -28,9 +28,17 @@ struct SynchronizerParams {
   std::size_t events_per_tick = 15000;
   /// Kalibr's timeshift_cam_imu: t_imu = t_cam + offset, so IMU samples move by −offset.
   Duration time_offset_cam_imu = 0;
-  /// Out-of-order, late or non-finite samples are an error by default; when tolerant they
-  /// are dropped and counted.
+  /// Out-of-order or late samples are an error by default; when tolerant they are dropped
+  /// and counted.
   bool tolerate_disorder = false;
+  /// IMU samples that are non-finite or beyond these magnitudes are rejected and counted
+  /// (DropCounts::invalid_imu), in either mode: one corrupt sample must not stop a robot's
+  /// estimator, nor be integrated. The DAVIS's MPU-6150 saturates at 16 g and 2000 °/s.
+  double max_acc = 200.0;   ///< m/s², per axis
+  double max_gyro = 40.0;   ///< rad/s, per axis
+  /// The boundary sample at a tick is interpolated; across a wider hole in the IMU the
+  /// bundle is marked as a gap instead (Bundle::imu_gap).
+  Duration max_imu_gap = milliseconds(100);
   /// A stream that lags the others by more than this is treated as having a gap.
   Duration max_lookahead = milliseconds(1000);
 };
@@ -43,7 +51,7 @@ struct Bundle {
   EventArray events;            ///< every event with t_{k-1} < t <= t_k (first: t <= t_0)
   std::vector<ImuSample> imu;   ///< from t_{k-1} to t_k, boundaries interpolated
   Trajectory ground_truth;      ///< ground-truth poses with t_{k-1} < t <= t_k
-  bool imu_gap = false;         ///< the IMU does not reach t_k (dropout or end of data)
+  bool imu_gap = false;         ///< the IMU does not reach t_k (dropout or end of data) or has a hole here
 };
 
 class Synchronizer {
@@ -92,6 +100,7 @@ class Synchronizer {
     d.imu += dropped_.imu;
     d.frames += dropped_.frames;
     d.ground_truth += dropped_.ground_truth;
+    d.invalid_imu += dropped_.invalid_imu;
     return d;
   }
 
@@ -187,10 +196,9 @@ class Synchronizer {
 
   void addImu(ImuSample s) {
     s.t -= params_.time_offset_cam_imu;
-    if (!s.acc.allFinite() || !s.gyro.allFinite()) {
-      if (!params_.tolerate_disorder)
-        throw DataError(source_.info().name + ": imu: non-finite sample at t = " + seconds(s.t));
-      ++dropped_.imu;
+    if (!s.acc.allFinite() || !s.gyro.allFinite() || s.acc.cwiseAbs().maxCoeff() > params_.max_acc ||
+        s.gyro.cwiseAbs().maxCoeff() > params_.max_gyro) {
+      ++dropped_.invalid_imu;
       return;
     }
     if (!accept("imu", s.t, last_imu_, true, false, dropped_.imu)) return;
@@ -250,6 +258,7 @@ class Synchronizer {
       // imu_.front().t >= t: the boundary sample at exactly t (it stays for the next bundle)
       boundary_ = has_before ? interpolate(before, imu_.front(), t) : imu_.front();
       b.imu.push_back(*boundary_);
+      if (has_before && imu_.front().t - before.t > params_.max_imu_gap) b.imu_gap = true;
       return;
     }
     b.imu_gap = source_.info().has_imu;
