@@ -70,6 +70,10 @@ struct Params {
   double hold_px = 2.0;
   std::size_t hold_frames = 12;
   double max_speed = 30.0;       ///< m/s; beyond it the estimate is reset
+  /// An IMU gap longer than this (a dropout, or every stream pausing) stops the estimate
+  /// while it lasts; when the IMU is back the estimate restarts from the last one.
+  Duration max_imu_gap = milliseconds(100);
+  Duration gap_restart_window = milliseconds(250);  ///< IMU after a gap that re-levels the restart
   double max_gyro_bias = 0.5;    ///< rad/s
   double max_acc_bias = 2.0;     ///< m/s²
   bool backend_thread = false;
@@ -148,9 +152,22 @@ class Estimator {
       initialize(b);
       if (!state_) return out;
     }
+    if (imuHole(b) || (lost_ && b.t - gap_end_ < p_.gap_restart_window)) {
+      // Nothing to integrate across: no estimate until the IMU is back (and has measured
+      // gravity for gap_restart_window).
+      if (!lost_ || imuHole(b)) gap_end_ = b.t;
+      lost_ = true;
+      if (job_.valid()) out.push_back(collect());
+      return out;
+    }
     Work w;
     w.index = b.index;
     w.t = b.t;
+    if (lost_) {
+      restartAfterGap(b);
+      w.restarted = true;
+      lost_ = false;
+    }
     predict(b, w);
     handed_ = w.predicted;
     track(b, w);
@@ -188,6 +205,7 @@ class Estimator {
     imu::NavState predicted;
     std::optional<imu::Preintegration> preintegration;
     bool reset = false;  // no IMU link to the previous frame: restart the window here
+    bool restarted = false;  // the first frame after an IMU gap
     bool keyframe = false;
     backend::MotionHint motion;
     std::vector<std::tuple<int, std::uint64_t, Eigen::Vector3d, std::vector<features::Observation>>> tracks;
@@ -228,6 +246,46 @@ class Estimator {
     for (const auto& x : imu_)
       if (x.t >= t0 && x.t <= t1) s.push_back(x);
     return s;
+  }
+
+  // An IMU gap in the bundle: missing, or samples further apart than max_imu_gap.
+  bool imuHole(const Bundle& b) const {
+    if (b.imu_gap || b.imu.size() < 2) return true;
+    for (std::size_t i = 1; i < b.imu.size(); ++i)
+      if (b.imu[i].t - b.imu[i - 1].t > p_.max_imu_gap) return true;
+    return false;
+  }
+
+  // After an IMU gap the motion across it is unknown. The estimate restarts from the last
+  // one: the same position and velocity, the orientation tilted the least to agree with the
+  // accelerometer's gravity (the yaw kept). Tracks and landmarks belonged to the old pose.
+  void restartAfterGap(const Bundle& b) {
+    if (job_.valid()) job_.wait();
+    imu::NavState s = *state_;
+    // Gravity: the accelerometer since the gap's end, each sample rotated into the body at
+    // b.t by the gyroscope, averaged (the motion's accelerations partly average out).
+    const auto samples = imuBetween(gap_end_, b.t);
+    Eigen::Vector3d f = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d R_t_i = Eigen::Matrix3d::Identity();  // body at b.t from body at sample i
+    for (std::size_t i = samples.size(); i-- > 0;) {
+      f += R_t_i * (samples[i].acc - s.bias.acc);
+      if (i > 0)
+        R_t_i = R_t_i * SO3::exp(-(samples[i].gyro - s.bias.gyro) * nsToSeconds(samples[i].t - samples[i - 1].t)).matrix();
+    }
+    const Eigen::Vector3d up_measured = s.T_W_B.so3().matrix() * f.normalized();
+    const Eigen::Vector3d up = -p_.backend.gravity.normalized();
+    const Eigen::Quaterniond tilt = Eigen::Quaterniond::FromTwoVectors(up_measured, up);
+    s.T_W_B = SE3(SO3(tilt * s.T_W_B.quaternion()), s.T_W_B.translation());
+    s.t = b.t;
+    state_ = s;
+    fresh_ = true;
+    history_.clear();
+    landmarks_.clear();
+    keyframe_px_.clear();
+    recent_.clear();
+    hold_position_.reset();
+    makeFrontends();
+    ++stats_.reinitializations;
   }
 
   void initialize(const Bundle& b) {
@@ -422,6 +480,7 @@ class Estimator {
       backend_->addFrame(w.index, restart, std::nullopt, true, backend::MotionHint{w.motion.still, {}});
       s = restart;
     }
+    if (w.restarted) r.output.status = TrackingStatus::Reinitialized;
     r.state = *s;
     for (const std::size_t id : backend_->frameIds())
       if (const auto x = backend_->state(id)) r.poses.emplace_back(id, x->T_W_B);
@@ -490,6 +549,8 @@ class Estimator {
   std::optional<imu::NavState> state_;  // the latest estimate
   imu::NavState handed_;                // the prediction of the frame last given to the backend
   bool fresh_ = false;                  // state_ comes from initialisation: no IMU link yet
+  bool lost_ = false;                   // in an IMU gap: no estimate until it ends
+  Timestamp gap_end_ = 0;               // the last bundle with a hole
   std::deque<imu::NavState> history_;   // recent estimates, for the event windows' motion
   std::map<std::uint64_t, Eigen::Vector3d> landmarks_;  // the backend's, for the depth
   std::map<std::uint64_t, Eigen::Vector2f> keyframe_px_;

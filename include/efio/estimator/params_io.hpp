@@ -83,6 +83,7 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("hold.px", &p.hold_px, "px; a hover when the median track motion (rotation removed) over hold.frames frames is below");
   add("hold.frames", &p.hold_frames, "frames over which the hover test measures motion");
   add("max_speed", &p.max_speed, "m/s; a faster estimate is reset");
+  add("max_imu_gap", &p.max_imu_gap, "s; a longer IMU gap stops the estimate, which restarts after it");
   add("backend_thread", &p.backend_thread, "run the backend on its own thread");
   return t;
 }

@@ -41,6 +41,7 @@ RunResult run(Source& source, const camera::Rig& rig, const Params<C>& params, c
   sp.period = o.tick_period;
   sp.time_offset_cam_imu = rig.time_offset_cam_imu;
   sp.tolerate_disorder = o.tolerate_disorder;
+  sp.max_imu_gap = params.max_imu_gap;
   Synchronizer sync(source, sp);
   Estimator<C> estimator(rig, params);
   RunResult r;

@@ -1,0 +1,150 @@
+// Faults the estimator must survive, each applied to the same simulated sequence (8 s of the
+// poster, hand-held 6-DoF motion after 1.5 s still): gaps in every stream, an IMU dropout,
+// black frames, a burst of events, corrupt IMU samples. In each case: no crash, no
+// non-finite pose, and estimates go on to the end (re-initialising when it must, and
+// counting it); where the estimator can ride the fault out, accuracy is checked too.
+#include "efio/estimator/run.hpp"
+#undef CHECK  // glog's CHECK, from Ceres
+
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include "efio/core/memory_source.hpp"
+#include "efio/eval/metrics.hpp"
+#include "efio/plugins/sim/simulator.hpp"
+
+using namespace efio;
+
+namespace {
+
+constexpr Timestamp kSecond = 1'000'000'000;
+
+struct Recorded {
+  SourceInfo info;
+  Batch all;
+  camera::Rig rig;
+};
+
+const Recorded& clean() {
+  static const Recorded r = [] {
+    sim::SimParams p;
+    p.trajectory.kind = sim::MotionKind::SixDof;
+    p.trajectory.duration = 8.0;
+    sim::SimSource s(p);
+    return Recorded{s.info(), readAll(s), p.rig};
+  }();
+  return r;
+}
+
+bool inside(Timestamp t, double from, double to) { return t >= Timestamp(from * kSecond) && t < Timestamp(to * kSecond); }
+
+template <class C>
+estimator::RunResult runOn(const Recorded& r) {
+  MemorySource source(r.info, r.all);
+  return estimator::run<C>(source, r.rig, estimator::Params<C>{});
+}
+
+// The properties every fault must keep.
+void survives(const estimator::RunResult& r, double last_gt_s) {
+  REQUIRE(!r.outputs.empty());
+  std::size_t bad = 0;
+  for (const auto& o : r.outputs)
+    bad += !(o.T_W_C.translation().allFinite() && o.T_W_C.quaternion().coeffs().allFinite() && o.v_W.allFinite());
+  CHECK(bad == 0);
+  CHECK(nsToSeconds(r.outputs.back().t) > last_gt_s - 0.2);  // estimates to the end
+}
+
+// An IMU gap ends the estimate; after it (and the gravity window) the estimate restarts,
+// once, and says so. What it is worth after the restart is reported, not bounded: a moving
+// re-initialisation is not solved (docs/reliability.md).
+void restartedOnce(const estimator::RunResult& r, double gap_end_s) {
+  CHECK(r.stats.reinitializations == 1);
+  std::size_t during = 0, flagged = 0;
+  for (const auto& o : r.outputs) {
+    during += nsToSeconds(o.t) > 4.05 && nsToSeconds(o.t) < gap_end_s;
+    flagged += o.status == estimator::TrackingStatus::Reinitialized;
+  }
+  CHECK(during == 0);  // no made-up estimates inside the gap
+  CHECK(flagged == 1);
+  const auto m = eval::evaluate(r.ground_truth, r.estimate);
+  WARN("after the restart: mean position error " << m.mean_position_error_percent << " % of " << m.distance << " m");
+}
+
+double meanErrorPercent(const estimator::RunResult& r) {
+  const auto m = eval::evaluate(r.ground_truth, r.estimate);
+  return m.mean_position_error_percent;
+}
+
+}  // namespace
+
+TEST_CASE("the estimator survives faults in its input", "[e2e][faults]") {
+  const Recorded& base = clean();
+  const double end = nsToSeconds(base.all.ground_truth.back().t);
+
+  SECTION("a 0.5 s gap in every stream") {
+    Recorded r = base;
+    std::erase_if(r.all.events, [](const Event& e) { return inside(e.t, 4.0, 4.5); });
+    std::erase_if(r.all.imu, [](const ImuSample& s) { return inside(s.t, 4.0, 4.5); });
+    std::erase_if(r.all.frames, [](const Frame& f) { return inside(f.t, 4.0, 4.5); });
+    const auto result = runOn<estimator::EventsFramesImu>(r);
+    survives(result, end);
+    restartedOnce(result, 4.5);
+  }
+
+  SECTION("a 0.5 s IMU dropout while events and frames go on") {
+    Recorded r = base;
+    std::erase_if(r.all.imu, [](const ImuSample& s) { return inside(s.t, 4.0, 4.5); });
+    const auto result = runOn<estimator::EventsFramesImu>(r);
+    survives(result, end);
+    restartedOnce(result, 4.5);
+  }
+
+  SECTION("frames all black for 3 s: the events carry the estimate") {
+    Recorded r = base;
+    for (auto& f : r.all.frames)
+      if (inside(f.t, 3.0, 6.0)) f.image.setTo(0);
+    const auto result = runOn<estimator::EventsFramesImu>(r);
+    survives(result, end);
+    const double e = meanErrorPercent(result);
+    INFO("mean position error " << e << " %, " << result.stats.reinitializations << " re-initialisations");
+    CHECK(result.stats.reinitializations == 0);
+    CHECK(e < 1.0);
+  }
+
+  SECTION("a burst of events at 10x the normal rate, over the whole sensor, for 0.3 s") {
+    Recorded r = base;
+    const double normal = r.all.events.size() / nsToSeconds(r.all.events.back().t - r.all.events.front().t);
+    const std::size_t extra = static_cast<std::size_t>(9 * normal * 0.3);
+    std::mt19937 rng(3);
+    EventArray burst(extra);
+    for (auto& e : burst)
+      e = {Timestamp(4.0 * kSecond) + Timestamp(rng() % 300'000'000), static_cast<std::uint16_t>(rng() % 240),
+           static_cast<std::uint16_t>(rng() % 180), (rng() & 1) != 0};
+    r.all.events.insert(r.all.events.end(), burst.begin(), burst.end());
+    std::stable_sort(r.all.events.begin(), r.all.events.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
+    const auto result = runOn<estimator::EventsFramesImu>(r);
+    survives(result, end);
+    const double e = meanErrorPercent(result);
+    INFO(extra << " burst events; mean position error " << e << " %, " << result.stats.reinitializations << " re-initialisations");
+    CHECK(e < 1.0);
+    const auto ei = runOn<estimator::EventsImu>(r);  // and without frames to fall back on
+    survives(ei, end);
+  }
+
+  SECTION("NaN and absurd IMU samples are rejected and counted, not integrated") {
+    Recorded r = base;
+    std::size_t k = 0;
+    for (auto& s : r.all.imu) {
+      if (!inside(s.t, 3.0, 7.0) || ++k % 500 != 0) continue;
+      if ((k / 500) % 2) s.gyro.x() = std::numeric_limits<double>::quiet_NaN();
+      else s.acc.z() = 5e4;  // m/s²
+    }
+    const auto result = runOn<estimator::EventsFramesImu>(r);
+    survives(result, end);
+    CHECK(result.dropped.invalid_imu == k / 500);
+    CHECK(result.dropped.invalid_imu >= 7);
+    CHECK(result.stats.reinitializations == 0);
+    CHECK(meanErrorPercent(result) < 1.0);
+  }
+}
