@@ -56,6 +56,7 @@ TEST_CASE("window motion gives relative poses inside the window", "[imu]") {
       const efio::SE3 expected = trueState(motion, 1.05).T_W_B.inverse() * trueState(motion, t).T_W_B;
       CHECK(poseError(m.relative(efio::secondsToNs(1.05), efio::secondsToNs(t)), expected) < 1e-6);
     }
-    CHECK(poseError(m.poseAt(0), start.T_W_B) == 0.0);  // clamped before the window
+    // Clamped before the window (not exactly 0 where the compiler fuses multiply-adds: aarch64).
+    CHECK(poseError(m.poseAt(0), start.T_W_B) < 1e-12);
   }
 }
