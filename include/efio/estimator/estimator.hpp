@@ -217,6 +217,7 @@ class Estimator {
     std::vector<std::pair<std::size_t, SE3>> poses;  // T_W_B of the window's frames
     std::map<std::uint64_t, Eigen::Vector3d> landmarks;
     imu::NavState state;
+    bool diverged = false;  // the window restarted: the frontends' tracks belong to the old one
   };
 
   // Events kept: enough for any N-event window and the 20 ms of the no-motion detector
@@ -470,6 +471,7 @@ class Estimator {
     if (!report.usable || !s || !sane(*s)) {  // diverged: restart the window at the prediction
       ++stats_.reinitializations;
       r.output.status = TrackingStatus::Reinitialized;
+      r.diverged = true;
       imu::NavState restart = sane(w.predicted) ? w.predicted : *state_;
       restart.t = w.t;
       if (!sane(restart)) {  // the last estimate too: keep only its pose
@@ -530,6 +532,12 @@ class Estimator {
     };
     update(events_frontend_.get(), camera::kEventCamera);
     update(frames_frontend_.get(), camera::kStandardCamera);
+    if (r.diverged) {  // tracks triangulated from the diverged poses would only pull it off again
+      makeFrontends();
+      keyframe_px_.clear();
+      recent_.clear();
+      hold_position_.reset();
+    }
     ++stats_.outputs;
     stats_.total += r.output.times;
     return r.output;

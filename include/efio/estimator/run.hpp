@@ -18,6 +18,9 @@ struct RunOptions {
   double expected_duration = 0;  ///< s, for progress (0: unknown)
   /// Called with every output as it is produced (a live camera's poses, say).
   std::function<void(const Output&)> on_output;
+  /// Keep every output and pose in the result; off for unbounded runs (outputs then reach
+  /// only `on_output`).
+  bool keep_outputs = true;
 };
 
 struct RunResult {
@@ -51,6 +54,7 @@ RunResult run(Source& source, const camera::Rig& rig, const Params<C>& params, c
   auto take = [&](std::vector<Output> outs) {
     for (auto& x : outs) {
       if (o.on_output) o.on_output(x);
+      if (!o.keep_outputs) continue;
       r.estimate.push_back({x.t, x.T_W_C});
       r.outputs.push_back(std::move(x));
     }
@@ -58,7 +62,7 @@ RunResult run(Source& source, const camera::Rig& rig, const Params<C>& params, c
   while (auto b = sync.next()) {
     if (!first) first = b->t_prev;
     last = b->t;
-    r.ground_truth.insert(r.ground_truth.end(), b->ground_truth.begin(), b->ground_truth.end());
+    if (o.keep_outputs) r.ground_truth.insert(r.ground_truth.end(), b->ground_truth.begin(), b->ground_truth.end());
     const auto t0 = std::chrono::steady_clock::now();
     take(estimator.process(*b));
     wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
