@@ -24,7 +24,7 @@ fi
 build=build/aarch64
 cmake -S tests/aarch64 -B "$build" -G Ninja -DCMAKE_TOOLCHAIN_FILE="$root/cmake/toolchains/aarch64-linux-gnu.cmake" > /dev/null
 cmake --build "$build" -j "$(nproc)"
-file "$build/efio_core_tests" | grep -q "ARM aarch64" || { echo "not an aarch64 binary"; exit 1; }
+readelf -h "$build/efio_core_tests" | grep -q "AArch64" || { echo "not an aarch64 binary"; exit 1; }
 ctest --test-dir "$build" -j "$(nproc)" --output-on-failure
 # The benchmark runs too (briefly: under emulation its times say nothing about a real board).
 qemu-aarch64 -L /usr/aarch64-linux-gnu "$build/efio_bench_motion_compensation" \
