@@ -181,7 +181,9 @@ TEST_CASE("the real DAVIS 346 AEDAT 4.0 recording reads completely", "[aedat][re
 TEST_CASE("AEDAT 4.0 files written here read back exactly with every compression", "[aedat]") {
   const fs::path dir = efio::test::scratchDir("aedat4_roundtrip");
   for (const auto c : {fb::CompressionType::NONE, fb::CompressionType::LZ4, fb::CompressionType::ZSTD}) {
-    const fs::path file = dir / ("c" + std::to_string(static_cast<int>(c)) + ".aedat4");
+    std::string name = "c";  // appended, not "c" + ...: GCC 12 warns (-Wrestrict) on inserting in front
+    name += std::to_string(static_cast<int>(c)) + ".aedat4";
+    const fs::path file = dir / name;
     writeBytes(file, smallAedat4(c).bytes);
     AedatSource s(file);
     const efio::Batch all = efio::readAll(s);

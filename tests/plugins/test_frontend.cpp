@@ -237,7 +237,7 @@ TEST_CASE("the interpolated rotation warp matches the exact per-pixel map within
   const efio::camera::Camera camera = efio::sim::SimParams{}.rig.camera(0).camera;  // the DAVIS 240C's lens
   efio::features::RotationWarp warp(camera);
   const cv::Mat image(camera.height(), camera.width(), CV_8U, cv::Scalar(0));
-  for (const Eigen::Vector3d axis : {Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d(0, -0.07, 0.07), Eigen::Vector3d(0.02, 0.05, -0.08)}) {
+  for (const Eigen::Vector3d& axis : {Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d(0, -0.07, 0.07), Eigen::Vector3d(0.02, 0.05, -0.08)}) {
     const efio::SO3 R = efio::SO3::exp(axis);
     warp.apply(image, R);
     double worst = 0;
