@@ -46,10 +46,9 @@ struct Totals {
   Timestamp last = 0;
   void add(const Batch& b) {
     events += b.events.size(), imu += b.imu.size(), frames += b.frames.size();
-    Timestamp a, z;
-    if (davis::detail::span(b, a, z)) {
-      first = first ? std::min(*first, a) : a;
-      last = std::max(last, z);
+    if (const auto s = timeSpan(b)) {
+      first = first ? std::min(*first, s->first) : s->first;
+      last = std::max(last, s->last);
     }
   }
   double seconds() const { return first ? nsToSeconds(last - *first) : 0.0; }

@@ -382,9 +382,9 @@ TEST_CASE("DAVIS raw capture: a file decoded in batches equals the stream decode
   std::vector<Duration> spans;
   Batch all;
   while (auto b = source.next()) {
-    Timestamp first, last;
-    REQUIRE(davis::detail::span(*b, first, last));
-    spans.push_back(last - first);
+    const auto span = timeSpan(*b);
+    REQUIRE(span);
+    spans.push_back(span->length());
     all.events.insert(all.events.end(), b->events.begin(), b->events.end());
     all.imu.insert(all.imu.end(), b->imu.begin(), b->imu.end());
   }

@@ -26,6 +26,25 @@ struct Batch {
   bool empty() const { return events.empty() && imu.empty() && frames.empty() && ground_truth.empty(); }
 };
 
+/// From the oldest to the newest measurement of a batch, over events, IMU and frames.
+struct TimeSpan {
+  Timestamp first = 0, last = 0;
+  Duration length() const { return last - first; }
+};
+/// The batch's time span; nullopt when it has no events, IMU samples or frames.
+inline std::optional<TimeSpan> timeSpan(const Batch& b) {
+  std::optional<TimeSpan> s;
+  const auto cover = [&](const auto& items) {
+    if (items.empty()) return;
+    const Timestamp a = items.front().t, z = items.back().t;
+    s = s ? TimeSpan{a < s->first ? a : s->first, z > s->last ? z : s->last} : TimeSpan{a, z};
+  };
+  cover(b.events);
+  cover(b.imu);
+  cover(b.frames);
+  return s;
+}
+
 /// What a source holds, known before the first batch.
 struct SourceInfo {
   std::string name;         ///< e.g. the folder or file it reads

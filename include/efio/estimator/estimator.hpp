@@ -282,11 +282,16 @@ class Estimator {
     fresh_ = true;
     history_.clear();
     landmarks_.clear();
+    restartFrontends();
+    ++stats_.reinitializations;
+  }
+
+  // New frontends, and the per-track state that referred to the old ones' tracks.
+  void restartFrontends() {
+    makeFrontends();
     keyframe_px_.clear();
     recent_.clear();
     hold_position_.reset();
-    makeFrontends();
-    ++stats_.reinitializations;
   }
 
   void initialize(const Bundle& b) {
@@ -532,12 +537,7 @@ class Estimator {
     };
     update(events_frontend_.get(), camera::kEventCamera);
     update(frames_frontend_.get(), camera::kStandardCamera);
-    if (r.diverged) {  // tracks triangulated from the diverged poses would only pull it off again
-      makeFrontends();
-      keyframe_px_.clear();
-      recent_.clear();
-      hold_position_.reset();
-    }
+    if (r.diverged) restartFrontends();  // tracks triangulated from the diverged poses would only pull it off again
     ++stats_.outputs;
     stats_.total += r.output.times;
     return r.output;

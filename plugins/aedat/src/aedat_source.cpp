@@ -71,20 +71,6 @@ void keepOrdered(std::vector<T>& items, Timestamp& last, bool tolerate, std::siz
   items.resize(kept);
 }
 
-// From the oldest to the newest item of a non-empty batch, over all streams.
-Duration span(const Batch& b) {
-  Timestamp oldest = std::numeric_limits<Timestamp>::max(), newest = std::numeric_limits<Timestamp>::min();
-  const auto cover = [&](const auto& items) {
-    if (items.empty()) return;
-    oldest = std::min(oldest, items.front().t);
-    newest = std::max(newest, items.back().t);
-  };
-  cover(b.events);
-  cover(b.imu);
-  cover(b.frames);
-  return newest - oldest;
-}
-
 }  // namespace
 
 std::optional<Batch> AedatSource::next() {
@@ -92,7 +78,7 @@ std::optional<Batch> AedatSource::next() {
   Batch& p = m.pending;
   // Read packets until the pending items span a batch (or the file ends).
   Batch packet;
-  while (!m.done && (p.empty() || span(p) < m.options.batch_duration)) {
+  while (!m.done && (p.empty() || timeSpan(p)->length() < m.options.batch_duration)) {
     packet = {};
     if (!m.reader->next(packet)) {
       m.done = true;

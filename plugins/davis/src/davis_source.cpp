@@ -6,12 +6,12 @@
 #include <deque>
 #include <fstream>
 #include <mutex>
+#include <span>
 #include <thread>
 
 #include <libusb-1.0/libusb.h>
 
 #include "efio/core/error.hpp"
-#include "efio/plugins/davis/raw_capture_source.hpp"
 
 namespace efio::davis {
 
@@ -291,8 +291,8 @@ struct DavisSource::Impl {
     decoder = std::make_unique<DavisDecoder>(decoder_options);
   }
 
-  void adjustExposure(const Batch& b) {
-    for (const Frame& f : b.frames) {
+  void adjustExposure(std::span<const Frame> frames) {
+    for (const Frame& f : frames) {
       const auto next = auto_exposure.update(f.image, exposure_us);
       if (!next) continue;
       exposure_us = *next;
@@ -319,17 +319,13 @@ struct DavisSource::Impl {
         if (raw_out.is_open()) raw_out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
         const std::size_t frames_before = pending.frames.size();
         decoder->feed(bytes, pending, &triggers);
-        if (pending.frames.size() > frames_before) {
-          Batch fresh;
-          fresh.frames.assign(pending.frames.begin() + static_cast<std::ptrdiff_t>(frames_before), pending.frames.end());
-          adjustExposure(fresh);
-        }
+        adjustExposure(std::span<const Frame>(pending.frames).subspan(frames_before));
       }
       const auto now = std::chrono::steady_clock::now();
       if (!got.empty()) last_data = now;
       const bool stop = options.stop && options.stop->load();
-      Timestamp first = 0, last = 0;
-      const bool full = detail::span(pending, first, last) && last - first >= options.batch_duration;
+      const auto span = timeSpan(pending);
+      const bool full = span && span->length() >= options.batch_duration;
       if (full || ((stop || !failed.empty()) && !pending.empty())) {
         Batch out = std::move(pending);
         pending = Batch{};

@@ -51,7 +51,7 @@ DavisDecoder::DavisDecoder(const DecoderOptions& options) : options_(options) {
 }
 
 bool DavisDecoder::now(Timestamp& t) {
-  const std::int64_t us = epoch_us_ + time64();
+  const std::int64_t us = deviceUs();
   if (us > kMaxDeviceUs) {
     ++counts_.time_out_of_range;
     return false;
@@ -146,6 +146,10 @@ void DavisDecoder::word(std::uint16_t w, Batch& out, std::vector<Trigger>* trigg
 }
 
 void DavisDecoder::special(std::uint16_t code, Batch& out, std::vector<Trigger>* triggers) {
+  const auto stray = [&](bool in_context) {  // a word that only means something inside a frame or IMU sample
+    if (!in_context) ++counts_.stray_words;
+    return !in_context;
+  };
   auto trigger = [&](TriggerKind kind) {
     Timestamp t;
     if (!now(t)) return;
@@ -174,10 +178,7 @@ void DavisDecoder::special(std::uint16_t code, Batch& out, std::vector<Trigger>*
       imu_count_ = 0;
       return;
     case kImuEnd:
-      if (!in_imu_) {
-        ++counts_.stray_words;
-        return;
-      }
+      if (stray(in_imu_)) return;
       endImu(out);
       in_imu_ = false;
       return;
@@ -189,33 +190,24 @@ void DavisDecoder::special(std::uint16_t code, Batch& out, std::vector<Trigger>*
       signal_read_ = false;
       count_x_ = {0, 0};
       count_y_ = {0, 0};
-      frame_start_us_ = epoch_us_ + time64();
+      frame_start_us_ = deviceUs();
       exposure_start_us_ = exposure_end_us_ = -1;
       exposure_cycles_ = 0;
       exposure_chunks_ = 0;
       return;
     case kFrameEnd:
-      if (!in_frame_) {
-        ++counts_.stray_words;
-        return;
-      }
+      if (stray(in_frame_)) return;
       endFrame(out);
       in_frame_ = false;
       return;
     case kResetColumnStart:
     case kSignalColumnStart:
-      if (!in_frame_) {
-        ++counts_.stray_words;
-        return;
-      }
+      if (stray(in_frame_)) return;
       signal_read_ = code == kSignalColumnStart;
       count_y_[signal_read_ ? kSignal : kReset] = 0;
       return;
     case kColumnEnd: {
-      if (!in_frame_) {
-        ++counts_.stray_words;
-        return;
-      }
+      if (stray(in_frame_)) return;
       const int k = signal_read_ ? kSignal : kReset;
       if (count_y_[k] != rows_) frame_ok_ = false;
       ++count_x_[k];
@@ -223,11 +215,8 @@ void DavisDecoder::special(std::uint16_t code, Batch& out, std::vector<Trigger>*
     }
     case kExposureStart:
     case kExposureEnd:
-      if (!in_frame_) {
-        ++counts_.stray_words;
-        return;
-      }
-      (code == kExposureStart ? exposure_start_us_ : exposure_end_us_) = epoch_us_ + time64();
+      if (stray(in_frame_)) return;
+      (code == kExposureStart ? exposure_start_us_ : exposure_end_us_) = deviceUs();
       return;
     default:
       ++counts_.unknown_words;
@@ -316,14 +305,13 @@ void DavisDecoder::endFrame(Batch& out) {
     return;
   }
   Frame f;
-  std::int64_t start = frame_start_us_, end = epoch_us_ + time64();
+  std::int64_t start = frame_start_us_, end = deviceUs();
   if (exposure_start_us_ >= 0 && exposure_end_us_ >= exposure_start_us_) {
     start = exposure_start_us_;
     end = exposure_end_us_;
   } else if (exposure_chunks_ > 0 && options_.adc_clock_mhz > 0) {
     end = start + std::llround(exposure_cycles_ / options_.adc_clock_mhz);
   }
-  last_exposure_us_ = static_cast<double>(end - start);
   if (end > start) f.exposure = (end - start) * 1000;
   // The frame's time is the middle of its exposure.
   const std::int64_t mid = start + (end - start) / 2;

@@ -6,21 +6,6 @@
 
 namespace efio::davis {
 
-namespace detail {
-bool span(const Batch& b, Timestamp& first, Timestamp& last) {
-  bool any = false;
-  auto add = [&](Timestamp a, Timestamp z) {
-    first = any ? std::min(first, a) : a;
-    last = any ? std::max(last, z) : z;
-    any = true;
-  };
-  if (!b.events.empty()) add(b.events.front().t, b.events.back().t);
-  if (!b.imu.empty()) add(b.imu.front().t, b.imu.back().t);
-  if (!b.frames.empty()) add(b.frames.front().t, b.frames.back().t);
-  return any;
-}
-}  // namespace detail
-
 RawCaptureSource::RawCaptureSource(const std::filesystem::path& path, const RawCaptureOptions& options)
     : options_(options), in_(path, std::ios::binary), decoder_(options.decoder), chunk_(std::max<std::size_t>(1, options.chunk_bytes)) {
   if (!in_) throw FileError(path.string(), "cannot open");
@@ -32,8 +17,11 @@ RawCaptureSource::RawCaptureSource(const std::filesystem::path& path, const RawC
 }
 
 std::optional<Batch> RawCaptureSource::next() {
-  Timestamp first = 0, last = 0;
-  while (in_ && !(detail::span(pending_, first, last) && last - first >= options_.batch_duration)) {
+  const auto full = [&] {
+    const auto s = timeSpan(pending_);
+    return s && s->length() >= options_.batch_duration;
+  };
+  while (in_ && !full()) {
     in_.read(reinterpret_cast<char*>(chunk_.data()), static_cast<std::streamsize>(chunk_.size()));
     const auto n = static_cast<std::size_t>(in_.gcount());
     if (n == 0) break;

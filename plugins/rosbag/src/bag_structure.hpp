@@ -41,7 +41,7 @@ class BagStructure {
       const std::uint32_t data_len = length(in, data_at, size, "record data length");
       if (op == kChunk) {
         const std::string compression = field(header, "compression");
-        const std::uint32_t chunk_size = u32(header, "size", at + 4);
+        const std::uint32_t chunk_size = number<std::uint32_t>(header, "size", at + 4);
         if (chunk_size > kMaxChunk) fail(at, "chunk of " + std::to_string(chunk_size) + " bytes (limit " + std::to_string(kMaxChunk) + ")");
         if (compression == "none") {
           if (chunk_size != data_len) fail(at, "uncompressed chunk of " + std::to_string(chunk_size) + " bytes holds " + std::to_string(data_len));
@@ -52,7 +52,7 @@ class BagStructure {
           in.seekg(static_cast<std::streamoff>(data_at + 4 + data_len));
         }
       } else {
-        if (op == kBagHeader && u64(header, "index_pos", at + 4) > size) fail(at, "index position beyond the end of the file");
+        if (op == kBagHeader && number<std::uint64_t>(header, "index_pos", at + 4) > size) fail(at, "index position beyond the end of the file");
         in.seekg(static_cast<std::streamoff>(data_at + 4 + data_len));
       }
       at = data_at + 4 + data_len;
@@ -110,18 +110,13 @@ class BagStructure {
     }
     return {};
   }
-  std::uint32_t u32(const std::vector<char>& h, std::string_view name, std::uint64_t at) const {
+  // A little-endian integer field (4 or 8 bytes) of a record header.
+  template <class T>
+  T number(const std::vector<char>& h, std::string_view name, std::uint64_t at) const {
     const std::string v = field(h, name);
-    if (v.size() != 4) fail(at, "field '" + std::string(name) + "' is not 4 bytes");
-    std::uint32_t x;
-    std::memcpy(&x, v.data(), 4);
-    return x;
-  }
-  std::uint64_t u64(const std::vector<char>& h, std::string_view name, std::uint64_t at) const {
-    const std::string v = field(h, name);
-    if (v.size() != 8) fail(at, "field '" + std::string(name) + "' is not 8 bytes");
-    std::uint64_t x;
-    std::memcpy(&x, v.data(), 8);
+    if (v.size() != sizeof(T)) fail(at, "field '" + std::string(name) + "' is not " + std::to_string(sizeof(T)) + " bytes");
+    T x;
+    std::memcpy(&x, v.data(), sizeof(T));
     return x;
   }
   // The records inside an uncompressed chunk.

@@ -69,10 +69,6 @@ class DavisDecoder {
   /// Output size (after a swap of the axes).
   int width() const { return dvs_width_; }
   int height() const { return dvs_height_; }
-  /// Device time of the last timestamp, in µs since the stream began (resets included).
-  std::int64_t deviceTimeUs() const { return epoch_us_ + time64(); }
-  /// The exposure the stream last reported, µs (0 before the first frame).
-  double lastExposureUs() const { return last_exposure_us_; }
 
  private:
   void word(std::uint16_t w, Batch& out, std::vector<Trigger>* triggers);
@@ -82,6 +78,8 @@ class DavisDecoder {
   void endImu(Batch& out);
   void endFrame(Batch& out);
   std::int64_t time64() const { return (overflow_ << 31) | static_cast<std::int64_t>(timestamp_); }
+  /// µs since the stream began, resets included.
+  std::int64_t deviceUs() const { return epoch_us_ + time64(); }
   bool now(Timestamp& t);  ///< the current efio time, false when out of range
 
   DecoderOptions options_;
@@ -113,7 +111,6 @@ class DavisDecoder {
   std::int64_t frame_start_us_ = 0, exposure_start_us_ = -1, exposure_end_us_ = -1;
   std::uint32_t exposure_cycles_ = 0;
   int exposure_chunks_ = 0;
-  double last_exposure_us_ = 0;
 };
 
 }  // namespace efio::davis

@@ -35,9 +35,4 @@ class RawCaptureSource final : public Source {
   Batch pending_;
 };
 
-namespace detail {
-/// The earliest and latest times of a batch's events, IMU samples and frames (false when empty).
-bool span(const Batch& b, Timestamp& first, Timestamp& last);
-}
-
 }  // namespace efio::davis
