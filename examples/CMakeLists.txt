@@ -22,3 +22,4 @@ efio_program(efio_eval efio_eval.cpp efio::core)
 efio_program(efio_record efio_record.cpp efio::davis efio::ecd)
 # A user-composed variant (docs/writing-a-policy.md): compiled in CI.
 efio_program(efio_custom_estimator custom_estimator.cpp efio::core efio::sim)
+efio_program(efio_suite efio_suite.cpp efio::estimator efio::sim)

@@ -17,17 +17,25 @@ namespace {
 
 const char* kUsage = R"(usage: efio_sim --out DIR [options]
   --scene NAME|FILE        poster (default), boxes, shapes, or a scene YAML file
-  --motion KIND            6dof (default), translation, hover
+  --motion KIND            6dof (default), translation, hover, hover-move (a hover that
+                           ends in slow motion at --move-start), drift (a slow steady drift)
+  --move-start S           hover-move: when the motion starts (default 7.5)
   --duration S             seconds (default 15)
   --static S               still time at the start (default 1.5)
   --seed N                 random seed (default 1): trajectory phases, noise, thresholds
   --speed F                scales the motion frequencies (default 1)
-  --hdr                    light part of the scene 100x brighter
+  --hdr                    light part of the scene 100x brighter (the scene's spotlights)
+  --bright image|world     HDR as a large region: the right third of the view 100x brighter,
+                           fixed on the sensor (image) or in the scene (world)
+  --bright-gain G          the region's gain (default 100)
+  --frame-gain G           frame DN = 255 G radiance (default 0.9; 0.15: dark frames)
+  --exposure MS            frame exposure in ms (default 5; longer: more blur)
   --lights-off T D         illumination x1/50 from T for D seconds
   --no-frames              events and IMU only
   --no-imu-noise           exact IMU samples (biases still applied)
   --time-offset S          camera-IMU time offset (IMU stamped t_cam + S)
   --contrast C             mean contrast threshold (default 0.25)
+  --noise-rate R           background-activity events per pixel per second (default 0.1)
 )";
 
 double number(const char* flag, const char* value) {
@@ -66,8 +74,20 @@ int main(int argc, char** argv) {
         p.seed = static_cast<unsigned>(number("--seed", value()));
       } else if (a == "--speed") {
         p.trajectory.frequency_scale = number("--speed", value());
+      } else if (a == "--move-start") {
+        p.trajectory.move_start = number("--move-start", value());
       } else if (a == "--hdr") {
         p.illumination.hdr = true;
+      } else if (a == "--bright") {
+        p.illumination.bright = efio::sim::brightRegionFromString(value());
+      } else if (a == "--bright-gain") {
+        p.illumination.bright_gain = number("--bright-gain", value());
+      } else if (a == "--frame-gain") {
+        p.frames.gain = number("--frame-gain", value());
+      } else if (a == "--exposure") {
+        p.frames.exposure = efio::secondsToNs(1e-3 * number("--exposure", value()));
+      } else if (a == "--noise-rate") {
+        p.events.noise_rate = number("--noise-rate", value());
       } else if (a == "--lights-off") {
         p.illumination.lights_off_start = number("--lights-off", value());
         p.illumination.lights_off_duration = number("--lights-off", value());

@@ -52,6 +52,24 @@ Renderer::Renderer(const Scene& scene, const camera::Camera& camera)
   object_.resize(n);
 }
 
+namespace {
+// 0 below -w/2, 1 above w/2, a cubic smoothstep between.
+double smoothStep(double x, double w) {
+  const double s = std::clamp(x / std::max(w, 1e-12) + 0.5, 0.0, 1.0);
+  return s * s * (3 - 2 * s);
+}
+}  // namespace
+
+void Renderer::setBrightColumns(double x0, double gain, double ramp_px) {
+  column_gain_.resize(static_cast<std::size_t>(camera_.width()));
+  for (std::size_t x = 0; x < column_gain_.size(); ++x)
+    column_gain_[x] = static_cast<float>(1.0 + (gain - 1.0) * smoothStep(static_cast<double>(x) - x0, ramp_px));
+}
+
+void Renderer::setBrightHalfSpace(const Eigen::Vector3d& point, const Eigen::Vector3d& normal, double gain, double ramp_m) {
+  half_space_ = HalfSpace{point, normal.normalized(), gain, ramp_m};
+}
+
 // Ray casting in passes over all pixels (one per object), in float on contiguous arrays so
 // the compiler vectorises the geometry; texture sampling is the only scalar pass.
 void Renderer::render(const SE3& T_W_C, double illumination, bool hdr, float* radiance, float* depth) const {
@@ -139,17 +157,23 @@ void Renderer::render(const SE3& T_W_C, double illumination, bool hdr, float* ra
     if (obj[i] < 0) {
       radiance[i] = scene_.background_albedo * illum;
       if (depth) depth[i] = kInf;
+      if (!column_gain_.empty()) radiance[i] *= column_gain_[i % column_gain_.size()];
       continue;
     }
     const std::size_t id = static_cast<std::size_t>(obj[i]);
     const int tex = id < rects.size() ? rects[id].texture : boxes[id - rects.size()].texture;
     const float footprint = t[i] * pa / std::max(cs[i], 0.2f);
     float L = scene_.textures[static_cast<std::size_t>(tex)].sample(uu[i], vv[i], footprint) * illum;
-    if (spots) {
-      const Eigen::Vector3d dir = R * Eigen::Vector3d(rx[i], ry[i], rz[i]);
-      L *= static_cast<float>(scene_.spotlightGain(o + static_cast<double>(t[i]) * dir));
+    if (spots || half_space_) {
+      const Eigen::Vector3d p = o + static_cast<double>(t[i]) * (R * Eigen::Vector3d(rx[i], ry[i], rz[i]));
+      if (spots) L *= static_cast<float>(scene_.spotlightGain(p));
+      if (half_space_) {
+        const HalfSpace& h = *half_space_;
+        L *= static_cast<float>(1.0 + (h.gain - 1.0) * smoothStep((p - h.point).dot(h.normal), h.ramp));
+      }
     }
     radiance[i] = L;
+    if (!column_gain_.empty()) radiance[i] *= column_gain_[i % column_gain_.size()];
     if (depth) depth[i] = t[i] * rz[i];  // z in the camera frame
   }
 }
@@ -177,6 +201,23 @@ SimSource::SimSource(SimParams params)
   scene_ = makeScene(p.scene);
   const auto& cam = p.rig.cameras.front();
   renderer_ = std::make_unique<Renderer>(*scene_, cam.camera);
+  const auto& il = p.illumination;
+  if (il.bright != BrightRegion::None) {
+    if (!(il.bright_fraction > 0 && il.bright_fraction < 1) || !(il.bright_gain > 0))
+      throw ConfigError("SimSource: the bright region needs a fraction in (0, 1) and a positive gain");
+    const double w = cam.camera.width();
+    if (il.bright == BrightRegion::Image) {
+      renderer_->setBrightColumns(w * (1.0 - il.bright_fraction), il.bright_gain, 6.0);
+    } else {
+      // The plane through the point the start view's column (1 − fraction)·width sees on
+      // the scene's look-at depth, facing the view's right.
+      const SE3 T_W_C0 = scene_->startCameraPose();
+      const double d = (scene_->look_at - scene_->camera_position).norm();
+      const double x_n = (w * (1.0 - il.bright_fraction) - cam.camera.cx()) / cam.camera.fx();
+      renderer_->setBrightHalfSpace(T_W_C0 * Eigen::Vector3d(x_n * d, 0, d), T_W_C0.so3() * Eigen::Vector3d::UnitX(),
+                                    il.bright_gain, 0.03);
+    }
+  }
   TrajectoryParams tp = p.trajectory;
   tp.seed = p.seed;
   // The body pose that puts the camera at the scene's start pose.

@@ -51,8 +51,27 @@ struct ImuSimParams {
   bool noise = true;                     ///< white noise and bias random walk from the rig
 };
 
+/// Where an HDR scene's over-exposed region is.
+enum class BrightRegion {
+  None,
+  Image,  ///< fixed on the sensor: the right part of every image (glare, a window filling it)
+  World,  ///< fixed in the scene: what the start view shows in its right part (sunlit)
+};
+
+inline BrightRegion brightRegionFromString(const std::string& s) {
+  if (s == "none") return BrightRegion::None;
+  if (s == "image") return BrightRegion::Image;
+  if (s == "world") return BrightRegion::World;
+  throw ConfigError("unknown bright region '" + s + "' (none, image or world)");
+}
+
 struct IlluminationParams {
   bool hdr = false;                  ///< the scene's spotlights light parts 100× brighter
+  /// HDR as a large region: radiance × bright_gain over the right `bright_fraction` of
+  /// the view (the rest keeps its light: with a low frame gain, dark).
+  BrightRegion bright = BrightRegion::None;
+  double bright_fraction = 1.0 / 3.0;
+  double bright_gain = 100.0;
   double lights_off_start = -1.0;    ///< s; negative: lights stay on
   double lights_off_duration = 0.0;  ///< s
   double dim_factor = 1.0 / 50.0;    ///< illumination while off
@@ -84,12 +103,23 @@ class Renderer {
   /// scales everything, `hdr` applies the spotlights.
   void render(const SE3& T_W_C, double illumination, bool hdr, float* radiance, float* depth = nullptr) const;
   const camera::Camera& camera() const { return camera_; }
+  /// Radiance × gain for image columns x ≥ x0 (a smooth step `ramp_px` wide), always.
+  void setBrightColumns(double x0, double gain, double ramp_px);
+  /// Radiance × gain for scene points p with (p − point)·normal ≥ 0 (a smooth step
+  /// `ramp_m` wide), always.
+  void setBrightHalfSpace(const Eigen::Vector3d& point, const Eigen::Vector3d& normal, double gain, double ramp_m);
 
  private:
   const Scene& scene_;
   camera::Camera camera_;
   std::vector<float> rx_, ry_, rz_;  // unit ray per pixel in the camera frame
   double pixel_angle_;
+  std::vector<float> column_gain_;  // per image column, empty: none
+  struct HalfSpace {
+    Eigen::Vector3d point, normal;
+    double gain, ramp;
+  };
+  std::optional<HalfSpace> half_space_;
   // per-render scratch: the nearest hit per pixel
   mutable std::vector<float> t_, u_, v_, cos_, dx_, dy_, dz_;
   mutable std::vector<int> object_;
