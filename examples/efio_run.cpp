@@ -16,6 +16,7 @@
 #include "common/plot.hpp"
 #include "common/progress.hpp"
 #include "efio/core/memory_source.hpp"
+#include "efio/estimator/diagnostics.hpp"
 #include "efio/estimator/params_io.hpp"
 #include "efio/estimator/run.hpp"
 #include "efio/eval/metrics.hpp"
@@ -23,6 +24,7 @@
 #include "efio/io/trajectory.hpp"
 #include "efio/plugins/davis/davis_source.hpp"
 #include "efio/plugins/sim/simulator.hpp"
+#include "efio/plugins/sim/suite.hpp"
 
 namespace fs = std::filesystem;
 using namespace efio;
@@ -46,6 +48,7 @@ const char* kUsage = R"(usage: efio_run [options]
   --sim-motion M     its motion: 6dof, translation or hover (default 6dof)
   --sim-lights-off T,D  lights off from T for D seconds
   --sim-hdr          HDR spotlights (parts of the scene 100x brighter)
+  --sim-case NAME    a sequence of the hard-conditions suite (efio_suite --list), instead of the above
   --print-params     print every parameter with its default and exit
 )";
 
@@ -56,7 +59,7 @@ struct Options {
   std::string dataset, mode = "all", calib, imu, params, out = "efio_out", live, serial;
   int threads = 1;
   double sim_duration = 10.0;
-  std::string sim_scene = "poster", sim_motion = "6dof";
+  std::string sim_scene = "poster", sim_motion = "6dof", sim_case;
   double lights_off_start = -1, lights_off_duration = 0;
   bool sim_hdr = false;
 };
@@ -91,6 +94,7 @@ Recorded simulate(const Options& o) {
   p.illumination.hdr = o.sim_hdr;
   p.illumination.lights_off_start = o.lights_off_start;
   p.illumination.lights_off_duration = o.lights_off_duration;
+  if (!o.sim_case.empty()) p = sim::suiteCase(o.sim_case, o.sim_duration).params;
   sim::SimSource s(p);
   examples::Progress progress("simulating", o.sim_duration);
   Recorded r{s.info(), readAll(s, [&](const Batch& b) {
@@ -147,6 +151,22 @@ void writeOutputs(const ModeReport& r, const fs::path& dir) {
   fs::create_directories(dir);
   const auto& run = r.run;
   io::writeTrajectory((dir / "trajectory.txt").string(), run.estimate, "t px py pz qx qy qz qw (T_W_C)");
+  estimator::writeDiagnostics((dir / "diagnostics.csv").string(), run.outputs);
+  {  // Tracks per sensor over time, and those agreeing with the IMU prediction.
+    examples::Plot tracks("tracks per sensor", "time [s]", "tracks");
+    const cv::Scalar colors[2] = {cv::Scalar(200, 90, 20), cv::Scalar(30, 140, 30)};
+    const char* names[2] = {"events", "frames"};
+    for (int s = 0; s < 2; ++s) {
+      examples::Series all{std::string(names[s]) + ": tracks", {}, {}, colors[s]};
+      examples::Series agree{std::string(names[s]) + ": agreeing with the IMU", {}, {}, colors[s] * 0.55};
+      for (const auto& o : run.outputs) {
+        all.x.push_back(nsToSeconds(o.t)), all.y.push_back(static_cast<double>(o.sensors[static_cast<std::size_t>(s)].tracks));
+        agree.x.push_back(nsToSeconds(o.t)), agree.y.push_back(static_cast<double>(o.sensors[static_cast<std::size_t>(s)].agreeing));
+      }
+      if (std::any_of(all.y.begin(), all.y.end(), [](double v) { return v > 0; })) tracks.add(all), tracks.add(agree);
+    }
+    tracks.save((dir / "tracks.png").string());
+  }
   const std::size_t n = run.outputs.size();
   {
     std::ofstream t(dir / "timing.json");
@@ -167,7 +187,8 @@ void writeOutputs(const ModeReport& r, const fs::path& dir) {
     j << std::setprecision(6) << "{\n  \"mode\": \"" << r.mode << "\",\n  \"poses\": " << m.poses << ",\n  \"distance_m\": " << m.distance
       << ",\n  \"mean_position_error_m\": " << m.mean_position_error << ",\n  \"mean_position_error_percent\": "
       << m.mean_position_error_percent << ",\n  \"mean_yaw_error_deg_per_m\": " << m.mean_yaw_error_deg_per_m
-      << ",\n  \"ate_rmse_m\": " << m.ate_rmse << ",\n  \"reinitializations\": " << run.stats.reinitializations << ",\n  \"relative_error_percent\": {";
+      << ",\n  \"ate_rmse_m\": " << m.ate_rmse << ",\n  \"reinitializations\": " << run.stats.reinitializations
+      << ",\n  \"lost\": " << run.stats.lost << ",\n  \"relative_error_percent\": {";
     for (std::size_t i = 0; i < m.relative.size(); ++i) {
       std::vector<double> v = m.relative[i].errors;
       std::sort(v.begin(), v.end());
@@ -244,6 +265,7 @@ int main(int argc, char** argv) {
       else if (a == "--sim-scene") o.sim_scene = value();
       else if (a == "--sim-motion") o.sim_motion = value();
       else if (a == "--sim-hdr") o.sim_hdr = true;
+      else if (a == "--sim-case") o.sim_case = value();
       else if (a == "--sim-lights-off") {
         const std::string v = value();
         const auto comma = v.find(',');

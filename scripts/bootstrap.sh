@@ -9,7 +9,7 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 packages=(build-essential cmake ninja-build pkg-config python3
           libeigen3-dev libceres-dev libopencv-dev libyaml-cpp-dev
           catch2 libbenchmark-dev libusb-1.0-0-dev librosbag-storage-dev
-          libflatbuffers-dev flatbuffers-compiler liblz4-dev libzstd-dev)
+          libflatbuffers-dev flatbuffers-compiler liblz4-dev libzstd-dev ccache)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -25,6 +25,13 @@ fi
 [ "$preset" = deps ] && exit 0
 
 cd "$root"
+# ccache: a machine that keeps its cache rebuilds only what changed, from any checkout
+# (paths relative to the checkout, the working directory left out of the hash).
+launcher=()
+if command -v ccache > /dev/null; then
+  export CCACHE_BASEDIR="$root" CCACHE_NOHASHDIR=1
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+fi
 # Debian's python first: the rosbag CMake config runs python helpers (docs/build-notes).
-PATH=/usr/bin:$PATH cmake --preset "$preset" > /dev/null
+PATH=/usr/bin:$PATH cmake --preset "$preset" "${launcher[@]}" > /dev/null
 PATH=/usr/bin:$PATH cmake --build --preset "$preset" -j "$(nproc)"

@@ -20,7 +20,7 @@ add_executable(efio_unit_tests
   imu/test_static_init.cpp
   backend/test_factors.cpp backend/test_marginalization.cpp
   eval/test_metrics.cpp
-  estimator/test_params.cpp
+  estimator/test_params.cpp estimator/test_sensor_health.cpp
   test_umbrella.cpp)
 target_link_libraries(efio_unit_tests PRIVATE efio::core efio_catch_main)
 target_compile_definitions(efio_unit_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -50,7 +50,7 @@ if(EFIO_BUILD_EXAMPLES)
 endif()
 
 # End to end: the estimators on simulated sequences, and efio_run (Release for meaningful numbers).
-add_executable(efio_e2e_tests end_to_end/test_estimator.cpp end_to_end/test_faults.cpp)
+add_executable(efio_e2e_tests end_to_end/test_estimator.cpp end_to_end/test_faults.cpp end_to_end/test_hard_conditions.cpp)
 target_link_libraries(efio_e2e_tests PRIVATE efio::estimator efio::sim efio_catch_main)
 target_compile_definitions(efio_e2e_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 efio_target_warnings(efio_e2e_tests)

@@ -1,6 +1,7 @@
 #pragma once
 // The Backend policy: what the estimator needs from the optimiser of the sliding window.
 // CeresSlidingWindow (sliding_window.hpp) is the shipped one.
+#include <array>
 #include <concepts>
 #include <cstdint>
 #include <optional>
@@ -21,6 +22,13 @@ struct OptimizationReport {
   int iterations = 0;
   double final_cost = 0.0;
   std::size_t reprojections = 0;  ///< visual residuals in the problem
+  /// Per sensor (0 events, 1 frames), after the optimisation: the visual residuals in the
+  /// problem, those rejected as outliers, and the RMS reprojection error of the kept ones (px).
+  std::array<std::size_t, 2> residuals{}, outliers{};
+  std::array<double, 2> rms_px{};
+  /// The newest IMU factor's squared whitened residual after the optimisation (15 degrees
+  /// of freedom: about 15 when the IMU and the rest agree); negative without one.
+  double imu_chi2 = -1.0;
 };
 
 /// What the estimator knows of the sensor's motion at a frame, beyond the IMU.

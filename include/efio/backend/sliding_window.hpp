@@ -112,6 +112,9 @@ class CeresSlidingWindow {
     if (!landmarks_.count(id) && p_W.allFinite()) landmarks_[id] = {p_W.x(), p_W.y(), p_W.z()};
   }
   bool hasLandmark(LandmarkId id) const { return landmarks_.count(id) > 0; }
+  /// Scales a sensor's reprojection σ from now on (its tracks are trusted less); 1: as
+  /// in the parameters.
+  void setSigmaScale(int sensor, double scale) { sigma_scale_.at(static_cast<std::size_t>(sensor)) = std::max(scale, 1e-3); }
 
   /// Optimises the window. Reprojection residuals above
   /// `params.reject` σ after the optimisation remove the observation (an outlier the Huber loss only
@@ -127,9 +130,11 @@ class CeresSlidingWindow {
       problem.AddParameterBlock(f->pose.data(), 7, &pose_manifold_);
       if (f->inertial) problem.AddParameterBlock(f->speed.data(), 9);
     }
+    std::optional<ceres::ResidualBlockId> newest_imu;
     for (auto& factor : inertialFactors()) {
       costs.emplace_back(const_cast<ceres::CostFunction*>(factor.cost));
-      problem.AddResidualBlock(costs.back().get(), nullptr, factor.blocks);
+      const auto id = problem.AddResidualBlock(costs.back().get(), nullptr, factor.blocks);
+      if (factor.blocks.size() == 4 && factor.blocks[2] == frames_.back()->pose.data()) newest_imu = id;
     }
     if (prior_) problem.AddResidualBlock(prior_.get(), nullptr, prior_->blocks());
     ceres::CauchyLoss cauchy(1.0);
@@ -155,17 +160,32 @@ class CeresSlidingWindow {
     options.num_threads = 1;  // deterministic
     ceres::Solver::Summary summary;
     ceres::Solve(options, &problem, &summary);
+    OptimizationReport report{summary.IsSolutionUsable(), summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1,
+                              summary.final_cost, visual.size()};
     // Outliers: observations still far off after the optimisation.
     std::vector<bool> outlier(observations_.size(), false);
+    std::array<double, 2> sum_sq{};
     for (const auto& [i, id] : visual) {
+      double cost = 0;  // without the loss: half the squared error in σ units
+      Eigen::Vector2d r;
+      problem.EvaluateResidualBlock(id, false, &cost, r.data(), nullptr);
+      const auto sensor = static_cast<std::size_t>(observations_[i].sensor);
+      outlier[i] = r.squaredNorm() > p_.reject * p_.reject;
+      ++report.residuals[sensor];
+      if (outlier[i]) ++report.outliers[sensor];
+      else sum_sq[sensor] += r.squaredNorm() * sigma(sensor) * sigma(sensor);
+    }
+    for (std::size_t s = 0; s < 2; ++s)
+      if (const std::size_t kept = report.residuals[s] - report.outliers[s]) report.rms_px[s] = std::sqrt(sum_sq[s] / static_cast<double>(kept));
+    if (newest_imu) {
+      Eigen::Matrix<double, 15, 1> r;
       double cost = 0;
-      problem.EvaluateResidualBlock(id, false, &cost, nullptr, nullptr);
-      outlier[i] = 2.0 * cost > p_.reject * p_.reject;
+      problem.EvaluateResidualBlock(*newest_imu, false, &cost, r.data(), nullptr);
+      report.imu_chi2 = r.squaredNorm();
     }
     std::size_t k = 0;
     std::erase_if(observations_, [&](const Obs&) { return outlier[k++]; });
-    return {summary.IsSolutionUsable(), summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1,
-            summary.final_cost, visual.size()};
+    return report;
   }
 
   std::optional<imu::NavState> state(FrameId id) const {
@@ -238,8 +258,9 @@ class CeresSlidingWindow {
 
   ceres::CostFunction* reprojection(const Obs& o) const {
     const auto& cam = rig_.camera(static_cast<std::size_t>(o.sensor));
-    return ReprojectionFactor::create(cam.camera, cam.T_B_C, o.px, p_.sigma_px[static_cast<std::size_t>(o.sensor)]);
+    return ReprojectionFactor::create(cam.camera, cam.T_B_C, o.px, sigma(static_cast<std::size_t>(o.sensor)));
   }
+  double sigma(std::size_t sensor) const { return p_.sigma_px[sensor] * sigma_scale_[sensor]; }
 
   std::map<LandmarkId, std::size_t> observationCounts() const {
     std::map<LandmarkId, std::size_t> n;
@@ -396,6 +417,7 @@ class CeresSlidingWindow {
   std::vector<Obs> observations_;
   std::map<LandmarkId, std::array<double, 3>> landmarks_;
   std::map<LandmarkId, FrameId> retired_;  // marginalised, with the newest frame at the time
+  std::array<double, 2> sigma_scale_{1.0, 1.0};
 };
 
 static_assert(Backend<CeresSlidingWindow>);

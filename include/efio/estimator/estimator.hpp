@@ -28,6 +28,7 @@
 #include "efio/core/event_buffer.hpp"
 #include "efio/core/synchronizer.hpp"
 #include "efio/estimator/config.hpp"
+#include "efio/estimator/sensor_health.hpp"
 #include "efio/events/event_frame.hpp"
 #include "efio/events/motion.hpp"
 #include "efio/features/frontend.hpp"
@@ -62,13 +63,15 @@ struct Params {
   features::KeyframeSelector::Params keyframes{};
   imu::StaticInitParams init{};
   events::EventRateGate::Params still_events{};  ///< the paper's no-motion detector
-  /// Barely moving (a hover): the median track motion of the main frontend (frames, or
-  /// events without frames) over the last `hold_frames` frames, rotation removed, below
-  /// `hold_px`. The backend then holds the position near where it was then (a robust
-  /// prior, MotionHint::hold). Over half a second a hovering camera goes nowhere, while one
-  /// slow frame of a moving camera (a turnaround) is followed by large motion.
-  double hold_px = 2.0;
+  /// Barely moving (a hover): the median track motion of the main sensor's frontend over
+  /// the last `hold_frames` frames, rotation removed, below `hold_px`. The backend then
+  /// holds the position near where it was then (a robust prior, MotionHint::hold). Over
+  /// half a second a hovering camera goes nowhere, while one slow frame of a moving camera
+  /// (a turnaround) is followed by large motion. The hold ends as soon as the tracks have
+  /// moved `hold_px` since it began, however slowly: a slow motion is not a hover.
+  double hold_px = 1.0;
   std::size_t hold_frames = 12;
+  SensorHealthParams health{};  ///< usable area, agreement, weights, the lost verdict
   double max_speed = 30.0;       ///< m/s; beyond it the estimate is reset
   /// An IMU gap longer than this (a dropout, or every stream pausing) stops the estimate
   /// while it lasts; when the IMU is back the estimate restarts from the last one.
@@ -82,8 +85,25 @@ struct Params {
 
 enum class TrackingStatus {
   Tracking,       ///< the optimised estimate
-  Reinitialized,  ///< the estimate diverged and was reset from the IMU prediction here
+  Reinitialized,  ///< the estimate diverged (or an IMU gap ended) and was reset here
+  /// The estimate was judged lost here (the IMU and the tracks could not be reconciled): it
+  /// is restarted from the last healthy estimate carried forward by the IMU, which is the
+  /// pose reported for this frame.
+  Lost,
+  /// No sensor has constrained the estimate for longer than health.max_blind_frames (black
+  /// or saturated frames, no events): the IMU alone carries it, and it drifts.
+  ImuOnly,
 };
+
+inline const char* toString(TrackingStatus s) {
+  switch (s) {
+    case TrackingStatus::Tracking: return "tracking";
+    case TrackingStatus::Reinitialized: return "reinitialized";
+    case TrackingStatus::Lost: return "lost";
+    case TrackingStatus::ImuOnly: return "imu-only";
+  }
+  return "?";
+}
 
 /// Mean wall time per stage, seconds.
 struct StageTimes {
@@ -111,11 +131,18 @@ struct Output {
   bool still = false;  ///< the zero-velocity prior was applied
   bool hold = false;   ///< the position-hold prior was applied (a hover)
   bool keyframe = false;
+  /// Per sensor (SensorHealth::kEvents, kFrames): tracks, agreement with the prediction,
+  /// weight, residuals; the main sensor; the newest IMU factor's χ²; the event rate (ev/s).
+  std::array<SensorState, 2> sensors{};
+  int main_sensor = SensorHealth::kFrames;
+  double imu_chi2 = -1;
+  double event_rate = 0;
   StageTimes times;
 };
 
 struct Stats {
   std::size_t bundles = 0, outputs = 0, reinitializations = 0, event_frames = 0;
+  std::size_t lost = 0;  ///< frames judged lost (each also counts as a re-initialisation)
   std::optional<Timestamp> initialized_at;
   std::string init_message;  ///< why initialisation waits, or how it succeeded
   StageTimes total;
@@ -132,7 +159,7 @@ class Estimator {
   Estimator(const camera::Rig& rig, ParamsType params = {})
       : rig_(rig), p_(params), init_(rig.imu, params.init), window_(params.window), depth_(params.depth),
         renderer_(rig.camera(camera::kEventCamera).camera, params.event_frame), gate_(params.still_events),
-        events_(kEventBufferCapacity) {
+        events_(kEventBufferCapacity), health_(params.health) {
     makeFrontends();
   }
   ~Estimator() {
@@ -152,27 +179,40 @@ class Estimator {
       initialize(b);
       if (!state_) return out;
     }
-    if (imuHole(b) || (lost_ && b.t - gap_end_ < p_.gap_restart_window)) {
+    if (imuHole(b) || (in_gap_ && b.t - gap_end_ < p_.gap_restart_window)) {
       // Nothing to integrate across: no estimate until the IMU is back (and has measured
       // gravity for gap_restart_window).
-      if (!lost_ || imuHole(b)) gap_end_ = b.t;
-      lost_ = true;
+      if (!in_gap_ || imuHole(b)) gap_end_ = b.t;
+      in_gap_ = true;
       if (job_.valid()) out.push_back(collect());
       return out;
     }
     Work w;
     w.index = b.index;
     w.t = b.t;
-    if (lost_) {
+    if (in_gap_) {
       restartAfterGap(b);
       w.restarted = true;
-      lost_ = false;
+      in_gap_ = false;
     }
     predict(b, w);
     handed_ = w.predicted;
     track(b, w);
     // The backend of the previous frame must be done before this one enters it.
     if (job_.valid()) out.push_back(collect());
+    if (restart_pending_ && p_.backend_thread) {
+      // The previous frame was judged lost after this one was predicted from it: this one
+      // starts the new window from the restart state instead, without its old tracks.
+      w.predicted = *state_;
+      if (const auto samples = imuBetween(state_->t, b.t); samples.size() >= 2)
+        w.predicted = imu::predict(*state_, imu::Preintegration(rig_.imu, state_->bias, samples), p_.backend.gravity);
+      w.predicted.t = b.t;
+      w.preintegration.reset();
+      w.reset = true;
+      w.tracks.clear();
+      fresh_ = false;
+    }
+    restart_pending_ = false;
     if (p_.backend_thread) {
       job_ = std::async(std::launch::async, [this, w = std::move(w)]() mutable { return optimize(std::move(w)); });
     } else {
@@ -210,10 +250,15 @@ class Estimator {
     backend::MotionHint motion;
     std::vector<std::tuple<int, std::uint64_t, Eigen::Vector3d, std::vector<features::Observation>>> tracks;
     std::size_t tracks_events = 0, tracks_frames = 0;
+    std::array<double, 2> sigma_scale{1.0, 1.0};  // per sensor, from SensorHealth
+    std::array<SensorState, 2> sensors{};
+    int main_sensor = SensorHealth::kFrames;
+    double event_rate = 0;
     StageTimes times;
   };
   struct Result {
     Output output;
+    backend::OptimizationReport report;
     std::vector<std::pair<std::size_t, SE3>> poses;  // T_W_B of the window's frames
     std::map<std::uint64_t, Eigen::Vector3d> landmarks;
     imu::NavState state;
@@ -292,6 +337,8 @@ class Estimator {
     keyframe_px_.clear();
     recent_.clear();
     hold_position_.reset();
+    hold_from_.clear();
+    health_.restart();
   }
 
   void initialize(const Bundle& b) {
@@ -344,6 +391,7 @@ class Estimator {
   // The event frame and both frontends, at the predicted poses.
   void track(const Bundle& b, Work& w) {
     const SE3& T_W_B = w.predicted.T_W_B;
+    health_.beginFrame();
     if constexpr (C::use_events) {
       const auto& cam = rig_.camera(camera::kEventCamera);
       const SE3 T_W_C = T_W_B * cam.T_B_C;
@@ -373,22 +421,36 @@ class Estimator {
         w.times.event_frame = since(t0);
         t0 = Clock::now();
         events_frontend_->process(w.index, event_image_, T_W_C);
+        health_.observeTracks(SensorHealth::kEvents, *events_frontend_, w.index, T_W_C);
         w.times.events_frontend = since(t0);
       }
       w.tracks_events = events_frontend_->tracks().size();
-      w.motion.still = gate_.isStill(events_, b.t);
+      event_rate_ = gate_.rate(events_, b.t);
+      w.motion.still = event_rate_ < gate_.params().min_rate;
     }
     if constexpr (C::use_frames) {
       if (b.frame && !b.frame->image.empty()) {
         const auto t0 = Clock::now();
         const SE3 T_W_C = T_W_B * rig_.camera(camera::kStandardCamera).T_B_C;
-        frames_frontend_->process(w.index, b.frame->image, T_W_C);
+        // Saturated and near-black parts hold no feature; a frame with hardly anything
+        // else is not tracked (its tracks end).
+        if (health_.assessFrame(b.frame->image, usable_)) {
+          frames_frontend_->process(w.index, b.frame->image, T_W_C, usable_);
+          health_.observeTracks(SensorHealth::kFrames, *frames_frontend_, w.index, T_W_C);
+        }
         w.times.frames_frontend = since(t0);
       }
       w.tracks_frames = frames_frontend_->tracks().size();
     }
+    main_ = health_.chooseMain(C::use_events, C::use_frames);
+    for (int s = 0; s < 2; ++s) {
+      w.sensors[static_cast<std::size_t>(s)] = health_.sensor(s);
+      w.sigma_scale[static_cast<std::size_t>(s)] = health_.sensor(s).sigma_scale;
+    }
+    w.main_sensor = main_;
+    w.event_rate = event_rate_;
     hold(w);
-    w.keyframe = selectKeyframe(C::use_frames ? *frames_frontend_ : *events_frontend_) || w.reset;
+    w.keyframe = selectKeyframe(mainFrontend()) || w.reset;
     // The persistent tracks, with their history, for the backend.
     const auto collectTracks = [&](const Frontend* f, int sensor) {
       if (!f) return;
@@ -403,32 +465,58 @@ class Estimator {
   // The hover test on the main frontend's tracks (a zero-velocity prior would be wrong
   // there: the vibration moves the camera at cm/s). While it holds, the hold position
   // stays where the body was when it began, so nothing drifts.
+  const Frontend& mainFrontend() const {
+    if constexpr (C::use_events && C::use_frames) return main_ == SensorHealth::kEvents ? *events_frontend_ : *frames_frontend_;
+    else if constexpr (C::use_frames) return *frames_frontend_;
+    else return *events_frontend_;
+  }
+  std::size_t mainCamera() const { return &mainFrontend() == frames_frontend_.get() ? camera::kStandardCamera : camera::kEventCamera; }
+
+  // The hover test on the main frontend's tracks (a zero-velocity prior would be wrong
+  // there: the vibration moves the camera at cm/s). A hold begins when the tracks moved
+  // less than hold_px over the last hold_frames frames, at the position of then, and ends
+  // when they have moved hold_px since then: so nothing drifts while it holds, and a slow
+  // motion out of it is let go within hold_px.
   void hold(Work& w) {
-    const Frontend& f = C::use_frames ? *frames_frontend_ : *events_frontend_;
-    const SE3 T_W_C = w.predicted.T_W_B * rig_.camera(C::use_frames ? camera::kStandardCamera : camera::kEventCamera).T_B_C;
-    recent_.push_back({w.index, T_W_C, w.predicted.T_W_B.translation()});
+    const Frontend& f = mainFrontend();
+    const SE3 T_W_C = w.predicted.T_W_B * rig_.camera(mainCamera()).T_B_C;
+    recent_.push_back({w.index, w.predicted.T_W_B, &f});
     if (recent_.size() > p_.hold_frames + 1) recent_.pop_front();
-    bool holds = false;
-    if (recent_.size() == p_.hold_frames + 1) {
+    if (hold_position_) {  // holding: has it moved since the hold began?
+      if (hold_sensor_ != &f || !(motionSince(f, w.index, hold_from_, T_W_C.so3().inverse() * hold_R_W_C_) < p_.hold_px)) {
+        hold_position_.reset();
+        hold_from_.clear();
+      }
+    } else if (recent_.size() == p_.hold_frames + 1 && recent_.front().frontend == &f) {
       const Recent& then = recent_.front();
-      holds = medianMotion(f, then.index, w.index, T_W_C.so3().inverse() * then.T_W_C.so3()) < p_.hold_px;
-      if (holds && !hold_position_) hold_position_ = then.p_W_B;
+      const SE3 T_W_C_then = then.T_W_B * rig_.camera(mainCamera()).T_B_C;
+      std::map<std::uint64_t, Eigen::Vector2f> at_then;
+      for (const auto& t : f.tracks())
+        for (const auto& o : t.history)
+          if (o.frame == then.index) at_then[t.id] = o.px;
+      if (motionSince(f, w.index, at_then, T_W_C.so3().inverse() * T_W_C_then.so3()) < p_.hold_px) {
+        hold_position_ = then.T_W_B.translation();
+        hold_from_ = std::move(at_then);
+        hold_R_W_C_ = T_W_C_then.so3();
+        hold_sensor_ = &f;
+      }
     }
-    if (!holds) hold_position_.reset();
     w.motion.hold = hold_position_;
   }
 
-  // Median image motion of the tracks from frame `then` to `frame`, after removing the
-  // predicted rotation between them (px): what translation moved the features.
-  static double medianMotion(const Frontend& f, std::size_t then, std::size_t frame, const SO3& R_frame_then) {
+  // Median image motion of the tracks from where they were (`before`, by id) to the
+  // current frame, after removing the predicted rotation between them (px): what
+  // translation moved the features.
+  static double motionSince(const Frontend& f, std::size_t frame, const std::map<std::uint64_t, Eigen::Vector2f>& before,
+                            const SO3& R_now_then) {
     const auto& cam = f.camera();
     std::vector<double> d;
     for (const auto& t : f.tracks()) {
       if (t.history.empty() || t.history.back().frame != frame) continue;
-      const auto before = std::find_if(t.history.begin(), t.history.end(), [then](const auto& o) { return o.frame == then; });
-      if (before == t.history.end()) continue;
-      const auto px = cam.project(R_frame_then * cam.backProject(before->px.template cast<double>()));
-      if (px) d.push_back((*px - t.history.back().px.template cast<double>()).norm());
+      const auto it = before.find(t.id);
+      if (it == before.end()) continue;
+      const auto px = cam.project(R_now_then * cam.backProject(it->second.template cast<double>()));
+      if (px) d.push_back((*px - t.px.template cast<double>()).norm());
     }
     if (d.size() < 10) return 1e9;  // too few to tell
     std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
@@ -461,6 +549,8 @@ class Estimator {
   Result optimize(Work w) {
     const auto t0 = Clock::now();
     if (w.reset || !backend_) backend_ = std::make_unique<Backend>(rig_, p_.backend);
+    if constexpr (requires { backend_->setSigmaScale(0, 1.0); })
+      for (int sensor = 0; sensor < 2; ++sensor) backend_->setSigmaScale(sensor, w.sigma_scale[static_cast<std::size_t>(sensor)]);
     backend_->addFrame(w.index, w.predicted, std::move(w.preintegration), w.keyframe, w.motion);
     for (const auto& [sensor, id, p_W, history] : w.tracks) {
       if (!backend_->hasLandmark(id)) {
@@ -472,6 +562,7 @@ class Estimator {
     }
     const backend::OptimizationReport report = backend_->optimize();
     Result r;
+    r.report = report;
     auto s = backend_->state(w.index);
     if (!report.usable || !s || !sane(*s)) {  // diverged: restart the window at the prediction
       ++stats_.reinitializations;
@@ -505,11 +596,32 @@ class Estimator {
     o.still = w.motion.still;
     o.hold = w.motion.hold.has_value();
     o.keyframe = w.keyframe;
+    o.imu_chi2 = report.imu_chi2;
+    o.sensors = w.sensors;
+    o.main_sensor = w.main_sensor;
+    o.event_rate = w.event_rate;
     o.times = w.times;
     o.times.backend = since(t0);
     if (p_.output_landmarks)
       for (const auto& [id, p] : r.landmarks) o.landmarks.push_back(p);
     return r;
+  }
+
+  // The state to restart from when lost at `now`: the oldest healthy estimate of the last
+  // 1.5 s (the disagreement grew for some frames before the verdict), predicted to now by
+  // the IMU; without one, the lost state's pose at rest.
+  imu::NavState recoverFromLoss(const imu::NavState& now) const {
+    for (const auto& h : healthy_) {
+      const auto samples = imuBetween(h.t, now.t);
+      if (samples.size() < 2 || samples.front().t > h.t + milliseconds(5) || samples.back().t < now.t - milliseconds(5)) continue;
+      imu::NavState s = imu::predict(h, imu::Preintegration(rig_.imu, h.bias, samples), p_.backend.gravity);
+      s.t = now.t;
+      if (sane(s)) return s;
+    }
+    imu::NavState s = now;
+    s.v_W.setZero();
+    s.bias = {};
+    return s;
   }
 
   bool sane(const imu::NavState& s) const {
@@ -524,7 +636,32 @@ class Estimator {
 
   // Applies a backend result: the state for the next prediction, refined poses and
   // landmarks for the frontends.
-  Output finish(const Result& r) {
+  Output finish(Result r) {
+    Output& o = r.output;
+    const Verdict verdict = r.diverged ? Verdict::Healthy : health_.afterOptimization(r.report);
+    if (verdict == Verdict::Blind && o.status == TrackingStatus::Tracking) o.status = TrackingStatus::ImuOnly;
+    if (verdict == Verdict::Lost) {
+      // The IMU and the tracks disagree beyond their noise, frame after frame: restart from
+      // the last estimate that was healthy, carried forward by the IMU alone.
+      r.state = recoverFromLoss(r.state);
+      o.status = TrackingStatus::Lost;
+      o.T_W_B = r.state.T_W_B;
+      o.T_W_C = r.state.T_W_B * rig_.camera(mainCamera()).T_B_C;
+      o.v_W = r.state.v_W;
+      o.bias = r.state.bias;
+      r.poses.clear();
+      r.landmarks.clear();
+      r.diverged = true;
+      ++stats_.lost;
+      ++stats_.reinitializations;
+      fresh_ = true;  // the next frame starts a new window here
+      restart_pending_ = true;
+    } else if (verdict == Verdict::Healthy && o.status == TrackingStatus::Tracking) {
+      healthy_.push_back(r.state);
+      while (healthy_.size() > 2 && healthy_.back().t - healthy_.front().t > milliseconds(1500)) healthy_.pop_front();
+    }
+    for (std::size_t s = 0; s < 2; ++s) o.sensors[s].residuals = r.report.residuals[s], o.sensors[s].outliers = r.report.outliers[s],
+                                        o.sensors[s].rms_px = r.report.rms_px[s];
     state_ = r.state;
     history_.push_back(r.state);
     while (history_.size() > 2 && history_.back().t - history_.front().t > milliseconds(1000)) history_.pop_front();
@@ -538,6 +675,7 @@ class Estimator {
     update(events_frontend_.get(), camera::kEventCamera);
     update(frames_frontend_.get(), camera::kStandardCamera);
     if (r.diverged) restartFrontends();  // tracks triangulated from the diverged poses would only pull it off again
+    if (o.status == TrackingStatus::Lost) healthy_.clear();
     ++stats_.outputs;
     stats_.total += r.output.times;
     return r.output;
@@ -557,18 +695,27 @@ class Estimator {
   std::optional<imu::NavState> state_;  // the latest estimate
   imu::NavState handed_;                // the prediction of the frame last given to the backend
   bool fresh_ = false;                  // state_ comes from initialisation: no IMU link yet
-  bool lost_ = false;                   // in an IMU gap: no estimate until it ends
+  bool in_gap_ = false;                 // in an IMU gap: no estimate until it ends
+  bool restart_pending_ = false;        // judged lost: the next frame starts a new window
   Timestamp gap_end_ = 0;               // the last bundle with a hole
   std::deque<imu::NavState> history_;   // recent estimates, for the event windows' motion
+  std::deque<imu::NavState> healthy_;   // recent estimates judged healthy, to restart from when lost
   std::map<std::uint64_t, Eigen::Vector3d> landmarks_;  // the backend's, for the depth
   std::map<std::uint64_t, Eigen::Vector2f> keyframe_px_;
   struct Recent {
     std::size_t index;
-    SE3 T_W_C;  // of the main frontend's camera, predicted
-    Eigen::Vector3d p_W_B;
+    SE3 T_W_B;  // predicted
+    const Frontend* frontend;  // the main one then
   };
   std::deque<Recent> recent_;  // the last frames, for the hover test
   std::optional<Eigen::Vector3d> hold_position_;
+  std::map<std::uint64_t, Eigen::Vector2f> hold_from_;  // the main tracks where the hold began
+  SO3 hold_R_W_C_;                                       // the main camera's orientation then
+  const Frontend* hold_sensor_ = nullptr;
+  SensorHealth health_;
+  int main_ = SensorHealth::kFrames;
+  double event_rate_ = 0;
+  cv::Mat usable_;  // of the last standard frame
   std::vector<events::LandmarkInView> in_view_;
   cv::Mat event_frame_, event_image_;
   std::future<Result> job_;

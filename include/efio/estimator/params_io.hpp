@@ -41,6 +41,8 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   }
   if constexpr (std::is_same_v<typename C::Detector, features::FastGridDetector>) {
     add("detector.threshold", &p.detector.threshold, "FAST threshold (8 bit)");
+  add("detector.contrast_reference", &p.detector.contrast_reference, "DN of image std at and above which the FAST threshold is as given (lower: scaled down; 0: off)");
+  add("detector.min_threshold", &p.detector.min_threshold, "lowest FAST threshold in dim frames");
     add("detector.bucket", &p.detector.bucket, "px, bucket side");
     add("detector.per_bucket", &p.detector.per_bucket, "new features per bucket");
     add("detector.border", &p.detector.border, "px kept free at the border");
@@ -80,7 +82,19 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("init.window", &p.init.window, "s of still data for static initialisation");
   add("still.window", &p.still_events.window, "s, event-rate window of the no-motion detector");
   add("still.min_rate", &p.still_events.min_rate, "events/s; below it the sensor is still");
-  add("hold.px", &p.hold_px, "px; a hover when the median track motion (rotation removed) over hold.frames frames is below");
+  add("hold.px", &p.hold_px, "px; a hover when the median track motion (rotation removed) over hold.frames frames is below; it ends when they moved this much since");
+  add("health.saturated_dn", &p.health.usable.saturated_dn, "8 bit; frame pixels at or above are clipped (unusable)");
+  add("health.dark_dn", &p.health.usable.dark_dn, "8 bit; frame pixels at or below are noise (unusable)");
+  add("health.margin", &p.health.usable.margin, "px; no feature patch reaches an unusable pixel this close");
+  add("health.min_usable_fraction", &p.health.min_usable_fraction, "a frame with less usable area is not tracked");
+  add("health.agree_px", &p.health.agree_px, "px; a track this close to its landmark at the IMU prediction agrees");
+  add("health.switch_ratio", &p.health.switch_ratio, "the main sensor changes when the other has this many times its agreeing tracks");
+  add("health.reference_px", &p.health.reference_px, "px; a sensor's sigma scales by its median disagreement over this");
+  add("health.max_sigma_scale", &p.health.max_sigma_scale, "largest scale of a sensor's reprojection sigma");
+  add("health.lost_imu_chi2", &p.health.lost_imu_chi2, "lost when the median newest IMU factor chi2 over health.lost_frames exceeds");
+  add("health.lost_frames", &p.health.lost_frames, "frames of the lost test");
+  add("health.min_visual", &p.health.min_visual, "fewer visual residuals kept: a blind frame");
+  add("health.max_blind_frames", &p.health.max_blind_frames, "blind frames in a row beyond which the estimate is IMU-only");
   add("hold.frames", &p.hold_frames, "frames over which the hover test measures motion");
   add("max_speed", &p.max_speed, "m/s; a faster estimate is reset");
   add("max_imu_gap", &p.max_imu_gap, "s; a longer IMU gap stops the estimate, which restarts after it");

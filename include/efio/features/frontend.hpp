@@ -5,6 +5,7 @@
 // a *candidate* then becomes *persistent*, with a 3D landmark. The same code runs on
 // standard frames (sensor 1) and on motion-compensated event frames (sensor 0).
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -55,6 +56,7 @@ struct FrontendParams {
 
 struct FrontendStats {
   std::size_t tracked = 0, lost = 0, rejected = 0, detected = 0, triangulated = 0, dropped = 0;
+  std::size_t masked = 0;  ///< tracks that left the usable area
 };
 
 template <Detector D, Tracker T>
@@ -65,14 +67,16 @@ class Frontend {
         warp_(camera) {}
 
   /// Processes frame `frame` (8-bit image) taken at the camera pose T_W_C (the best
-  /// estimate available: IMU prediction, later the backend's).
-  const FrontendStats& process(std::size_t frame, const cv::Mat& image, const SE3& T_W_C) {
+  /// estimate available: IMU prediction, later the backend's). `usable` (CV_8U, non-zero
+  /// where a patch may be, as usableArea() makes it; empty: everywhere) bounds where
+  /// features are detected and tracked.
+  const FrontendStats& process(std::size_t frame, const cv::Mat& image, const SE3& T_W_C, const cv::Mat& usable = {}) {
     stats_ = {};
     poses_[frame] = T_W_C;
-    if (has_prev_ && !tracks_.empty()) trackFrom(frame, image, T_W_C);
+    if (has_prev_ && !tracks_.empty()) trackFrom(frame, image, T_W_C, usable);
     triangulateCandidates();
     images_[frame] = image.clone();
-    if (tracks_.size() < p_.min_tracked) detect(frame, image);
+    if (tracks_.size() < p_.min_tracked) detect(frame, image, usable);
     has_prev_ = true;
     prev_frame_ = frame;
     // Keep the images some track is anchored to, and the poses of the tracks' history.
@@ -101,7 +105,13 @@ class Frontend {
   const FrontendStats& stats() const { return stats_; }
 
  private:
-  void trackFrom(std::size_t frame, const cv::Mat& image, const SE3& T_W_C) {
+  static bool isUsable(const cv::Mat& usable, const Eigen::Vector2f& px) {
+    if (usable.empty()) return true;
+    const int x = static_cast<int>(std::lround(px.x())), y = static_cast<int>(std::lround(px.y()));
+    return x >= 0 && y >= 0 && x < usable.cols && y < usable.rows && usable.at<std::uint8_t>(y, x) != 0;
+  }
+
+  void trackFrom(std::size_t frame, const cv::Mat& image, const SE3& T_W_C, const cv::Mat& usable) {
     const SE3 T_C_W = T_W_C.inverse();
     const SO3 R_curr_prev = T_C_W.so3() * poses_.at(prev_frame_).so3();
     const std::size_t n = tracks_.size();
@@ -136,6 +146,10 @@ class Frontend {
       for (std::size_t k = 0; k < idx.size(); ++k) {
         to[idx[k]] = g[k];
         ok[idx[k]] = good[k];
+        if (good[k] && !isUsable(usable, g[k])) {
+          ok[idx[k]] = false;
+          ++stats_.masked;
+        }
       }
     }
     for (std::size_t i = 0; i < n; ++i) from[i] = tracks_[i].px;  // RANSAC: previous and current positions
@@ -203,10 +217,15 @@ class Frontend {
     }
   }
 
-  void detect(std::size_t frame, const cv::Mat& image) {
+  void detect(std::size_t frame, const cv::Mat& image, const cv::Mat& usable) {
     std::vector<Eigen::Vector2f> tracked, fresh;
     for (const auto& t : tracks_) tracked.push_back(t.px);
-    detector_.detect(image, tracked, fresh);
+    if constexpr (MaskedDetector<D>) {
+      detector_.detect(image, usable, tracked, fresh);
+    } else {  // a detector without masks: its corners outside the usable area are dropped
+      detector_.detect(image, tracked, fresh);
+      std::erase_if(fresh, [&](const Eigen::Vector2f& px) { return !isUsable(usable, px); });
+    }
     for (const auto& px : fresh) {
       Track t;
       t.id = next_id_++;

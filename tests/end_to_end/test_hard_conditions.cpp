@@ -1,0 +1,127 @@
+// A slice of the hard-conditions suite (plugins/sim suite.hpp; `efio_suite` runs it all):
+// HDR as a saturated third of every frame, a hover that ends in slow motion, and frames
+// that go wrong (over-exposed, then from another scene). The frames must not make the
+// fusion worse than the events alone, the hold must let go, and a bad estimate must be
+// flagged, never reported as tracking while it drifts off.
+#include "efio/estimator/run.hpp"
+#undef CHECK  // glog's CHECK, from Ceres
+
+#include <catch2/catch.hpp>
+
+#include "efio/core/memory_source.hpp"
+#include "efio/eval/metrics.hpp"
+#include "efio/plugins/sim/suite.hpp"
+
+using namespace efio;
+
+namespace {
+
+struct Recorded {
+  SourceInfo info;
+  Batch all;
+  camera::Rig rig;
+};
+
+Recorded simulate(const sim::SimParams& p) {
+  sim::SimSource s(p);
+  return Recorded{s.info(), readAll(s), p.rig};
+}
+
+template <class C>
+estimator::RunResult runOn(const Recorded& r) {
+  MemorySource source(r.info, r.all);
+  return estimator::run<C>(source, r.rig, estimator::Params<C>{});
+}
+
+double percent(const estimator::RunResult& r) { return eval::evaluate(r.ground_truth, r.estimate).mean_position_error_percent; }
+
+// Position error of each output against the truth, both relative to their first poses
+// with the first orientations aligned.
+std::vector<double> errorsFromStart(const estimator::RunResult& r) {
+  const StampedPose& first = r.estimate.front();
+  const auto gt0 = eval::interpolateAt(r.ground_truth, first.t);
+  REQUIRE(gt0);
+  const SO3 R_est_gt = first.pose.so3() * gt0->so3().inverse();
+  std::vector<double> out;
+  for (const auto& e : r.estimate) {
+    const auto gt = eval::interpolateAt(r.ground_truth, e.t);
+    out.push_back(gt ? ((e.pose.translation() - first.pose.translation()) - R_est_gt * (gt->translation() - gt0->translation())).norm() : 0.0);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("a saturated third of every frame does not pull events, frames and IMU off", "[e2e][hard]") {
+  const Recorded r = simulate(sim::suiteCase("hdr-image-poster-g0.15", 8.0).params);
+  const auto efi = runOn<estimator::EventsFramesImu>(r);
+  const auto ei = runOn<estimator::EventsImu>(r);
+  const double e_efi = percent(efi), e_ei = percent(ei);
+  INFO("E+F+I " << e_efi << " %, E+I " << e_ei << " %");
+  CHECK(e_efi < 0.5);
+  CHECK(e_efi < 1.2 * e_ei + 0.05);
+  // No frame feature sits in the clipped third or on its border.
+  std::size_t frame_tracks = 0;
+  for (const auto& o : efi.outputs) frame_tracks += o.sensors[1].tracks;
+  CHECK(frame_tracks > 0);
+  for (const auto& o : efi.outputs) CHECK(o.sensors[1].usable < 0.68);
+}
+
+TEST_CASE("the hold lets go when a hover ends in slow motion", "[e2e][hard]") {
+  const auto c = sim::suiteCase("hover-move-poster", 10.0);
+  const Recorded r = simulate(c.params);
+  const auto efi = runOn<estimator::EventsFramesImu>(r);
+  const auto errors = errorsFromStart(efi);
+  double before = 0, after = 0;
+  std::size_t held_before = 0;
+  for (std::size_t i = 0; i < errors.size(); ++i) {
+    const double t = nsToSeconds(efi.estimate[i].t);
+    if (t < c.move_start) before = std::max(before, errors[i]), held_before += efi.outputs[i].hold;
+    else after = std::max(after, errors[i]);
+  }
+  INFO("worst error before the move " << before << " m, after " << after << " m; held on " << held_before << " frames");
+  CHECK(held_before > 50);  // the hover was held
+  CHECK(before < 0.01);
+  CHECK(after < 0.02);
+}
+
+TEST_CASE("frames that go wrong are flagged or held, never a silent drift", "[e2e][hard]") {
+  sim::SimParams p;
+  p.trajectory.duration = 8.0;
+  p.seed = 7;
+  Recorded r = simulate(p);
+  SECTION("over-exposed: frames and IMU alone are IMU-only, not tracking") {
+    for (auto& f : r.all.frames)
+      if (nsToSeconds(f.t) > 4.0 && nsToSeconds(f.t) < 7.0) f.image.convertTo(f.image, -1, 8.0, 0.0);  // 8x the exposure
+    const auto fi = runOn<estimator::FramesImu>(r);
+    const auto errors = errorsFromStart(fi);
+    std::size_t imu_only = 0;
+    for (std::size_t i = 0; i < errors.size(); ++i) {
+      const auto s = fi.outputs[i].status;
+      imu_only += s == estimator::TrackingStatus::ImuOnly;
+      if (s == estimator::TrackingStatus::Tracking) CHECK(errors[i] < 0.2);
+    }
+    CHECK(imu_only > 0);
+    const auto efi = runOn<estimator::EventsFramesImu>(r);  // with the events: held
+    INFO("E+F+I " << percent(efi) << " %");
+    CHECK(percent(efi) < 0.5);
+    for (const auto& o : efi.outputs) CHECK(o.status == estimator::TrackingStatus::Tracking);
+  }
+  SECTION("from another scene and motion: flagged, or the estimate holds") {
+    sim::SimParams q = p;
+    q.scene = "boxes";
+    q.seed = 8;
+    const Recorded other = simulate(q);
+    for (std::size_t k = 0; k < r.all.frames.size() && k < other.all.frames.size(); ++k)
+      if (nsToSeconds(r.all.frames[k].t) > 4.0) r.all.frames[k].image = other.all.frames[k].image;
+    const auto fi = runOn<estimator::FramesImu>(r);
+    const auto errors = errorsFromStart(fi);
+    for (std::size_t i = 0; i < errors.size(); ++i)
+      if (fi.outputs[i].status == estimator::TrackingStatus::Tracking) CHECK(errors[i] < 0.5);
+    const auto efi = runOn<estimator::EventsFramesImu>(r);
+    INFO("E+F+I " << percent(efi) << " %, " << efi.stats.lost << " lost");
+    const auto e = errorsFromStart(efi);
+    for (std::size_t i = 0; i < e.size(); ++i)
+      if (efi.outputs[i].status == estimator::TrackingStatus::Tracking) CHECK(e[i] < 0.5);
+  }
+}

@@ -1,0 +1,161 @@
+// SensorHealth: the usable area of a frame, the agreement of tracks with the IMU
+// prediction, the main sensor's hysteresis, the sensor weights and the lost verdict.
+#include "efio/estimator/sensor_health.hpp"
+
+#include <catch2/catch.hpp>
+
+#include "efio/camera/camera.hpp"
+#include "efio/features/frontend.hpp"
+
+using efio::estimator::SensorHealth;
+using efio::estimator::SensorHealthParams;
+using efio::estimator::Verdict;
+
+namespace {
+
+// A textured image: values 60..190, never clipped, never dark.
+cv::Mat texture(int w = 240, int h = 180) {
+  cv::Mat img(h, w, CV_8UC1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) img.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(125 + 65 * std::sin(0.3 * x) * std::cos(0.2 * y));
+  return img;
+}
+
+// What SensorHealth::observeTracks reads of a frontend.
+struct FakeFrontend {
+  efio::camera::Camera cam{240, 180, 200, 200, 120, 90};
+  std::vector<efio::features::Track> list;
+  const std::vector<efio::features::Track>& tracks() const { return list; }
+  const efio::camera::Camera& camera() const { return cam; }
+  // A persistent track at px whose landmark (depth 2 m, identity pose) projects `off` px to the right of it.
+  void add(std::size_t frame, Eigen::Vector2f px, double off, bool persistent = true) {
+    efio::features::Track t;
+    t.id = list.size();
+    t.px = px;
+    t.history.push_back({frame, px});
+    t.persistent = persistent;
+    t.p_W = 2.0 * cam.backProject(Eigen::Vector2d(px.x() + off, px.y()));
+    t.p_W /= t.p_W.z() / 2.0;
+    list.push_back(t);
+  }
+};
+
+}  // namespace
+
+TEST_CASE("the usable area excludes clipped and near-black pixels and the patch around them", "[estimator][health]") {
+  cv::Mat img = texture();
+  img.colRange(160, 240).setTo(255);  // the right third saturated
+  cv::Mat usable;
+  const efio::features::UsableAreaParams p;  // margin 12
+  const double f = efio::features::usableArea(img, usable, p);
+  // Columns 0..147 are usable (148 is 12 px from the first clipped column, 160).
+  CHECK(f == Approx(148.0 / 240.0).epsilon(1e-12));
+  CHECK(usable.at<std::uint8_t>(90, 147) == 255);
+  CHECK(usable.at<std::uint8_t>(90, 148) == 0);
+  img.rowRange(0, 60).setTo(3);  // and the top third black
+  CHECK(efio::features::usableArea(img, usable, p) == Approx((148.0 / 240.0) * (180.0 - 60 - 12) / 180.0).epsilon(1e-12));
+  CHECK(efio::features::usableArea(texture(), usable, p) == 1.0);
+
+  SensorHealth health;
+  health.beginFrame();
+  cv::Mat black(180, 240, CV_8UC1, cv::Scalar(2));
+  CHECK_FALSE(health.assessFrame(black, usable));
+  CHECK(health.sensor(SensorHealth::kFrames).usable == 0.0);
+  CHECK(health.assessFrame(texture(), usable));
+}
+
+TEST_CASE("the frontend detects and tracks nothing where the frame is not usable", "[estimator][health]") {
+  cv::Mat img(180, 240, CV_8UC1);
+  cv::randu(img, 0, 200);
+  cv::GaussianBlur(img, img, cv::Size(3, 3), 0);
+  img.colRange(160, 240).setTo(255);
+  cv::Mat usable;
+  efio::features::usableArea(img, usable);
+  const efio::camera::Camera cam(240, 180, 200, 200, 120, 90);
+  efio::features::Frontend<efio::features::FastGridDetector, efio::features::PyramidalKlt> masked(cam), plain(cam);
+  masked.process(0, img, efio::SE3(), usable);
+  plain.process(0, img, efio::SE3());
+  REQUIRE(masked.tracks().size() > 20);
+  for (const auto& t : masked.tracks()) CHECK(t.px.x() < 148.0f);
+  // Without the mask the border of the clipped region is full of corners.
+  CHECK(std::any_of(plain.tracks().begin(), plain.tracks().end(), [](const auto& t) { return t.px.x() > 150.0f; }));
+}
+
+TEST_CASE("tracks agree with the prediction by their median distance to their landmarks", "[estimator][health]") {
+  FakeFrontend f;
+  for (int i = 0; i < 9; ++i) f.add(5, Eigen::Vector2f(40.0f + 15.0f * static_cast<float>(i), 90.0f), i < 6 ? 0.5 : 10.0);
+  f.add(5, Eigen::Vector2f(30, 30), 0.0, false);  // a candidate: counted, not measured
+  f.add(4, Eigen::Vector2f(50, 50), 0.0);          // not seen in frame 5
+  SensorHealth health;
+  health.beginFrame();
+  health.observeTracks(SensorHealth::kEvents, f, 5, efio::SE3());
+  const auto& s = health.sensor(SensorHealth::kEvents);
+  CHECK(s.tracked);
+  CHECK(s.tracks == 10);
+  CHECK(s.persistent == 9);
+  CHECK(s.agreeing == 6);
+  CHECK(s.prediction_px == Approx(0.5).epsilon(1e-3));
+  CHECK(s.sigma_scale == 1.0);
+
+  FakeFrontend bad;  // every landmark 3 px off: σ scaled by 3 (reference 1 px)
+  for (int i = 0; i < 9; ++i) bad.add(5, Eigen::Vector2f(40.0f + 15.0f * static_cast<float>(i), 90.0f), 3.0);
+  health.observeTracks(SensorHealth::kFrames, bad, 5, efio::SE3());
+  CHECK(health.sensor(SensorHealth::kFrames).agreeing == 0);
+  CHECK(health.sensor(SensorHealth::kFrames).sigma_scale == Approx(3.0).epsilon(1e-3));
+}
+
+TEST_CASE("the main sensor changes only when the other agrees clearly better", "[estimator][health]") {
+  SensorHealth health;
+  CHECK(health.chooseMain(true, false) == SensorHealth::kEvents);
+  CHECK(health.chooseMain(false, true) == SensorHealth::kFrames);
+  const auto frame = [&](int events_agreeing, int frames_agreeing) {
+    FakeFrontend e, f;
+    for (int i = 0; i < events_agreeing; ++i) e.add(1, Eigen::Vector2f(20.0f + 2.0f * static_cast<float>(i), 60.0f), 0.0);
+    for (int i = 0; i < frames_agreeing; ++i) f.add(1, Eigen::Vector2f(20.0f + 2.0f * static_cast<float>(i), 60.0f), 0.0);
+    health.beginFrame();
+    health.observeTracks(SensorHealth::kEvents, e, 1, efio::SE3());
+    health.observeTracks(SensorHealth::kFrames, f, 1, efio::SE3());
+    return health.chooseMain(true, true);
+  };
+  CHECK(frame(50, 40) == SensorHealth::kFrames);  // frames stay main: 50 < 1.5 × 40 (+ the tracks' tenth)
+  CHECK(frame(70, 40) == SensorHealth::kEvents);
+  CHECK(frame(40, 50) == SensorHealth::kEvents);  // and now the events stay
+  CHECK(frame(0, 30) == SensorHealth::kFrames);
+}
+
+TEST_CASE("the estimate is lost when the IMU residuals stay far beyond their noise", "[estimator][health]") {
+  SensorHealthParams p;
+  p.lost_frames = 5;
+  p.lost_imu_chi2 = 100;
+  SensorHealth health(p);
+  efio::backend::OptimizationReport r;
+  r.residuals = {40, 60};
+  r.outliers = {1, 2};
+  r.rms_px = {0.8, 0.5};
+  for (double chi2 : {12.0, 20.0, 500.0, 15.0, 9.0, 600.0, 14.0, 700.0}) {  // spikes among normal values: healthy
+    r.imu_chi2 = chi2;
+    CHECK(health.afterOptimization(r) == Verdict::Healthy);
+  }
+  CHECK(health.sensor(SensorHealth::kFrames).outliers == 2);
+  CHECK(health.sensor(SensorHealth::kEvents).rms_px == 0.8);
+  r.imu_chi2 = 800;  // the last 5: 9, 600, 14, 700, 800, median 600
+  CHECK(health.afterOptimization(r) == Verdict::Lost);
+  health.restart();
+  CHECK(health.afterOptimization(r) == Verdict::Healthy);  // too few frames since the restart to tell
+  r.imu_chi2 = -1;  // no IMU factor: nothing to judge
+  for (int i = 0; i < 10; ++i) CHECK(health.afterOptimization(r) == Verdict::Healthy);
+}
+
+TEST_CASE("an estimate without visual residuals for too long is blind", "[estimator][health]") {
+  SensorHealthParams p;
+  p.max_blind_frames = 3;
+  SensorHealth health(p);
+  efio::backend::OptimizationReport r;
+  r.imu_chi2 = 15;
+  r.residuals = {4, 9};
+  r.outliers = {0, 4};  // 9 kept < min_visual 10
+  for (int i = 0; i < 3; ++i) CHECK(health.afterOptimization(r) == Verdict::Healthy);
+  CHECK(health.afterOptimization(r) == Verdict::Blind);
+  r.outliers = {0, 3};  // 10 kept: it sees again
+  CHECK(health.afterOptimization(r) == Verdict::Healthy);
+}
