@@ -2,7 +2,7 @@
 // the default parameters, and one table: per sequence the error of each mode and whether
 // the targets hold (E+F+I < 0.5 % and within 20 % of the better of E+I and F+I; a still
 // hover within 1 cm ATE; after a hover ends, within 2 cm).
-//   efio_suite [--duration S] [--only SUBSTRING] [--jobs N] [--out FILE.md]
+//   efio_suite [--duration S] [--only SUBSTRING] [--jobs N] [--params FILE.yaml] [--out FILE.md]
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "efio/core/memory_source.hpp"
+#include "efio/estimator/params_io.hpp"
 #include "efio/estimator/run.hpp"
 #include "efio/eval/metrics.hpp"
 #include "efio/plugins/sim/suite.hpp"
@@ -25,6 +26,7 @@ const char* kUsage = R"(usage: efio_suite [options]
   --duration S       seconds per sequence (default 12)
   --only TEXT        only the sequences whose name contains TEXT (repeatable)
   --jobs N           sequences simulated and run at once (default: the number of cores)
+  --params FILE      YAML overrides of estimator parameters, one set for every sequence
   --out FILE         the table as Markdown (default: efio_suite.md)
   --list             the sequences' names
 Exit status 1 when a target is missed.
@@ -64,9 +66,11 @@ double worstAfter(const estimator::RunResult& r, double from) {
 }
 
 template <class C>
-ModeResult runMode(const SourceInfo& info, const Batch& all, const sim::SuiteCase& c) {
+ModeResult runMode(const SourceInfo& info, const Batch& all, const sim::SuiteCase& c, const std::string& params) {
   MemorySource source(info, all);
-  const auto r = estimator::run<C>(source, c.params.rig, estimator::Params<C>{});
+  estimator::Params<C> p;
+  if (!params.empty()) estimator::applyParams(params, p);
+  const auto r = estimator::run<C>(source, c.params.rig, p);
   ModeResult m;
   m.resets = r.stats.reinitializations;
   const Timestamp end = secondsToNs(c.params.trajectory.duration);
@@ -133,7 +137,7 @@ int main(int argc, char** argv) {
   double duration = 12;
   std::vector<std::string> only;
   unsigned jobs = std::max(1u, std::thread::hardware_concurrency());
-  std::string out = "efio_suite.md";
+  std::string out = "efio_suite.md", params;
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -145,6 +149,7 @@ int main(int argc, char** argv) {
       else if (a == "--only") only.push_back(value());
       else if (a == "--jobs") jobs = static_cast<unsigned>(std::max(1, std::stoi(value())));
       else if (a == "--out") out = value();
+      else if (a == "--params") params = value();
       else if (a == "--list") {
         for (const auto& c : sim::hardSuite(duration)) std::cout << c.name << '\n';
         return 0;
@@ -156,6 +161,10 @@ int main(int argc, char** argv) {
         throw ConfigError("efio_suite: unknown option '" + a + "' (see --help)");
     }
     if (duration < 8) throw ConfigError("efio_suite: --duration must be at least 8 s");
+    if (!params.empty()) {  // a bad file fails before any work
+      estimator::Params<estimator::EventsFramesImu> p;
+      estimator::applyParams(params, p);
+    }
     std::vector<Row> rows;
     for (auto& c : sim::hardSuite(duration)) {
       const bool wanted = only.empty() || std::any_of(only.begin(), only.end(), [&](const std::string& s) { return c.name.find(s) != std::string::npos; });
@@ -169,9 +178,9 @@ int main(int argc, char** argv) {
         Row& row = rows[i];
         sim::SimSource s(row.c.params);
         const Batch all = readAll(s);
-        row.efi = runMode<estimator::EventsFramesImu>(s.info(), all, row.c);
-        row.ei = runMode<estimator::EventsImu>(s.info(), all, row.c);
-        row.fi = runMode<estimator::FramesImu>(s.info(), all, row.c);
+        row.efi = runMode<estimator::EventsFramesImu>(s.info(), all, row.c, params);
+        row.ei = runMode<estimator::EventsImu>(s.info(), all, row.c, params);
+        row.fi = runMode<estimator::FramesImu>(s.info(), all, row.c, params);
         judge(row);
         std::lock_guard lock(print);
         std::fprintf(stderr, "efio_suite: %-26s efi %-18s ei %-18s fi %-18s %s\n", row.c.name.c_str(),

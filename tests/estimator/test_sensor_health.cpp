@@ -104,7 +104,7 @@ TEST_CASE("tracks agree with the prediction by their median distance to their la
   CHECK(health.sensor(SensorHealth::kFrames).sigma_scale == Approx(3.0).epsilon(1e-3));
 }
 
-TEST_CASE("the main sensor changes only when the other agrees clearly better", "[estimator][health]") {
+TEST_CASE("the frames are the main sensor unless they fail and the events do clearly better", "[estimator][health]") {
   SensorHealth health;
   CHECK(health.chooseMain(true, false) == SensorHealth::kEvents);
   CHECK(health.chooseMain(false, true) == SensorHealth::kFrames);
@@ -117,10 +117,15 @@ TEST_CASE("the main sensor changes only when the other agrees clearly better", "
     health.observeTracks(SensorHealth::kFrames, f, 1, efio::SE3());
     return health.chooseMain(true, true);
   };
-  CHECK(frame(50, 40) == SensorHealth::kFrames);  // frames stay main: 50 < 1.5 × 40 (+ the tracks' tenth)
-  CHECK(frame(70, 40) == SensorHealth::kEvents);
-  CHECK(frame(40, 50) == SensorHealth::kEvents);  // and now the events stay
-  CHECK(frame(0, 30) == SensorHealth::kFrames);
+  // Here every track agrees: a score of 1.1 per track (agreeing + a tenth of all).
+  CHECK(frame(80, 20) == SensorHealth::kFrames);  // frames score 22 >= 20: they stay main
+  CHECK(frame(80, 17) == SensorHealth::kEvents);  // 18.7 < 20, and the events score 88 > 1.5 x 18.7
+  CHECK(frame(80, 30) == SensorHealth::kEvents);  // 33 < 2 x 20 and < 88: the events stay
+  CHECK(frame(80, 39) == SensorHealth::kEvents);  // 39 agreeing < 2 x 20, 42.9 < 88
+  CHECK(frame(80, 40) == SensorHealth::kFrames);  // 40 agreeing: back to the frames
+  CHECK(frame(12, 10) == SensorHealth::kFrames);  // both weak: the events have fewer than 20 agreeing
+  CHECK(frame(30, 5) == SensorHealth::kEvents);
+  CHECK(frame(3, 5) == SensorHealth::kFrames);    // the frames score more again
 }
 
 TEST_CASE("the estimate is lost when the IMU residuals stay far beyond their noise", "[estimator][health]") {
@@ -152,10 +157,12 @@ TEST_CASE("an estimate without visual residuals for too long is blind", "[estima
   SensorHealth health(p);
   efio::backend::OptimizationReport r;
   r.imu_chi2 = 15;
-  r.residuals = {4, 9};
-  r.outliers = {0, 4};  // 9 kept < min_visual 10
+  r.residuals = {40, 90};  // the window's older frames keep theirs
+  r.newest = {4, 5};       // 9 of the newest frame < min_visual 10
   for (int i = 0; i < 3; ++i) CHECK(health.afterOptimization(r) == Verdict::Healthy);
   CHECK(health.afterOptimization(r) == Verdict::Blind);
-  r.outliers = {0, 3};  // 10 kept: it sees again
+  r.newest = {4, 6};  // 10: it sees again
   CHECK(health.afterOptimization(r) == Verdict::Healthy);
+  r.newest = {0, 0};  // nothing, but held by the still or hold prior: never blind
+  for (int i = 0; i < 10; ++i) CHECK(health.afterOptimization(r, true) == Verdict::Healthy);
 }

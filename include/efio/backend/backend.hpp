@@ -26,6 +26,8 @@ struct OptimizationReport {
   /// problem, those rejected as outliers, and the RMS reprojection error of the kept ones (px).
   std::array<std::size_t, 2> residuals{}, outliers{};
   std::array<double, 2> rms_px{};
+  /// Per sensor, the kept residuals that observe the newest frame: what it saw itself.
+  std::array<std::size_t, 2> newest{};
   /// The newest IMU factor's squared whitened residual after the optimisation (15 degrees
   /// of freedom: about 15 when the IMU and the rest agree); negative without one.
   double imu_chi2 = -1.0;

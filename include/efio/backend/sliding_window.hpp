@@ -172,8 +172,12 @@ class CeresSlidingWindow {
       const auto sensor = static_cast<std::size_t>(observations_[i].sensor);
       outlier[i] = r.squaredNorm() > p_.reject * p_.reject;
       ++report.residuals[sensor];
-      if (outlier[i]) ++report.outliers[sensor];
-      else sum_sq[sensor] += r.squaredNorm() * sigma(sensor) * sigma(sensor);
+      if (outlier[i]) {
+        ++report.outliers[sensor];
+      } else {
+        sum_sq[sensor] += r.squaredNorm() * sigma(sensor) * sigma(sensor);
+        if (observations_[i].frame == frames_.back()->id) ++report.newest[sensor];
+      }
     }
     for (std::size_t s = 0; s < 2; ++s)
       if (const std::size_t kept = report.residuals[s] - report.outliers[s]) report.rms_px[s] = std::sqrt(sum_sq[s] / static_cast<double>(kept));

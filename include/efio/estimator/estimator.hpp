@@ -68,9 +68,11 @@ struct Params {
   /// holds the position near where it was then (a robust prior, MotionHint::hold). Over
   /// half a second a hovering camera goes nowhere, while one slow frame of a moving camera
   /// (a turnaround) is followed by large motion. The hold ends as soon as the tracks have
-  /// moved `hold_px` since it began, however slowly: a slow motion is not a hover.
+  /// moved `hold_px` since it began (or over the last `hold_release_frames`, beyond which
+  /// the gyro's drift fakes motion), however slowly: a slow motion is not a hover.
   double hold_px = 1.0;
   std::size_t hold_frames = 12;
+  std::size_t hold_release_frames = 36;
   SensorHealthParams health{};  ///< usable area, agreement, weights, the lost verdict
   double max_speed = 30.0;       ///< m/s; beyond it the estimate is reset
   /// An IMU gap longer than this (a dropout, or every stream pausing) stops the estimate
@@ -337,7 +339,7 @@ class Estimator {
     keyframe_px_.clear();
     recent_.clear();
     hold_position_.reset();
-    hold_from_.clear();
+    released_.reset();
     health_.restart();
   }
 
@@ -462,9 +464,7 @@ class Estimator {
     collectTracks(frames_frontend_.get(), 1);
   }
 
-  // The hover test on the main frontend's tracks (a zero-velocity prior would be wrong
-  // there: the vibration moves the camera at cm/s). While it holds, the hold position
-  // stays where the body was when it began, so nothing drifts.
+  // The frontend of the main sensor (SensorHealth::chooseMain), and its camera.
   const Frontend& mainFrontend() const {
     if constexpr (C::use_events && C::use_frames) return main_ == SensorHealth::kEvents ? *events_frontend_ : *frames_frontend_;
     else if constexpr (C::use_frames) return *frames_frontend_;
@@ -474,49 +474,50 @@ class Estimator {
 
   // The hover test on the main frontend's tracks (a zero-velocity prior would be wrong
   // there: the vibration moves the camera at cm/s). A hold begins when the tracks moved
-  // less than hold_px over the last hold_frames frames, at the position of then, and ends
-  // when they have moved hold_px since then: so nothing drifts while it holds, and a slow
-  // motion out of it is let go within hold_px.
+  // less than hold_px over the last hold_frames frames, at the position of then. It ends
+  // when they have moved hold_px since it began, or over the last hold_release_frames
+  // when it began longer ago (the gyro's drift would fake motion over longer spans): so
+  // nothing drifts while it holds, and a slow motion out of it is let go within hold_px.
   void hold(Work& w) {
     const Frontend& f = mainFrontend();
     const SE3 T_W_C = w.predicted.T_W_B * rig_.camera(mainCamera()).T_B_C;
     recent_.push_back({w.index, w.predicted.T_W_B, &f});
-    if (recent_.size() > p_.hold_frames + 1) recent_.pop_front();
-    if (hold_position_) {  // holding: has it moved since the hold began?
-      if (hold_sensor_ != &f || !(motionSince(f, w.index, hold_from_, T_W_C.so3().inverse() * hold_R_W_C_) < p_.hold_px)) {
+    if (recent_.size() > std::max(p_.hold_frames, p_.hold_release_frames) + 1) recent_.pop_front();
+    const auto motionFrom = [&](const Recent& then) {
+      if (then.frontend != &f) return 1e9;  // another sensor's tracks then
+      return medianMotion(f, then.index, w.index, T_W_C.so3().inverse() * (then.T_W_B * rig_.camera(mainCamera()).T_B_C).so3());
+    };
+    if (hold_position_) {  // holding: has it moved since the hold began (or recently)?
+      const auto then = std::find_if(recent_.begin(), recent_.end(), [&](const Recent& r) {
+        return r.index >= hold_start_ && w.index - r.index <= p_.hold_release_frames;
+      });
+      if (then == recent_.end() || !(motionFrom(*then) < p_.hold_px)) {
         hold_position_.reset();
-        hold_from_.clear();
+        released_ = w.index;
       }
-    } else if (recent_.size() == p_.hold_frames + 1 && recent_.front().frontend == &f) {
-      const Recent& then = recent_.front();
-      const SE3 T_W_C_then = then.T_W_B * rig_.camera(mainCamera()).T_B_C;
-      std::map<std::uint64_t, Eigen::Vector2f> at_then;
-      for (const auto& t : f.tracks())
-        for (const auto& o : t.history)
-          if (o.frame == then.index) at_then[t.id] = o.px;
-      if (motionSince(f, w.index, at_then, T_W_C.so3().inverse() * T_W_C_then.so3()) < p_.hold_px) {
+    } else if (recent_.size() > p_.hold_frames) {
+      // A new hold measures from after the last one ended: from before, it would pull the
+      // estimate back to where the motion that ended it began.
+      const Recent& then = recent_[recent_.size() - 1 - p_.hold_frames];
+      if ((!released_ || then.index >= *released_) && motionFrom(then) < p_.hold_px) {
         hold_position_ = then.T_W_B.translation();
-        hold_from_ = std::move(at_then);
-        hold_R_W_C_ = T_W_C_then.so3();
-        hold_sensor_ = &f;
+        hold_start_ = then.index;
       }
     }
     w.motion.hold = hold_position_;
   }
 
-  // Median image motion of the tracks from where they were (`before`, by id) to the
-  // current frame, after removing the predicted rotation between them (px): what
-  // translation moved the features.
-  static double motionSince(const Frontend& f, std::size_t frame, const std::map<std::uint64_t, Eigen::Vector2f>& before,
-                            const SO3& R_now_then) {
+  // Median image motion of the tracks from frame `then` to `frame`, after removing the
+  // predicted rotation between them (px): what translation moved the features.
+  static double medianMotion(const Frontend& f, std::size_t then, std::size_t frame, const SO3& R_frame_then) {
     const auto& cam = f.camera();
     std::vector<double> d;
     for (const auto& t : f.tracks()) {
       if (t.history.empty() || t.history.back().frame != frame) continue;
-      const auto it = before.find(t.id);
-      if (it == before.end()) continue;
-      const auto px = cam.project(R_now_then * cam.backProject(it->second.template cast<double>()));
-      if (px) d.push_back((*px - t.px.template cast<double>()).norm());
+      const auto before = std::find_if(t.history.begin(), t.history.end(), [then](const auto& o) { return o.frame == then; });
+      if (before == t.history.end()) continue;
+      const auto px = cam.project(R_frame_then * cam.backProject(before->px.template cast<double>()));
+      if (px) d.push_back((*px - t.history.back().px.template cast<double>()).norm());
     }
     if (d.size() < 10) return 1e9;  // too few to tell
     std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
@@ -638,7 +639,7 @@ class Estimator {
   // landmarks for the frontends.
   Output finish(Result r) {
     Output& o = r.output;
-    const Verdict verdict = r.diverged ? Verdict::Healthy : health_.afterOptimization(r.report);
+    const Verdict verdict = r.diverged ? Verdict::Healthy : health_.afterOptimization(r.report, o.still || o.hold);
     if (verdict == Verdict::Blind && o.status == TrackingStatus::Tracking) o.status = TrackingStatus::ImuOnly;
     if (verdict == Verdict::Lost) {
       // The IMU and the tracks disagree beyond their noise, frame after frame: restart from
@@ -709,9 +710,8 @@ class Estimator {
   };
   std::deque<Recent> recent_;  // the last frames, for the hover test
   std::optional<Eigen::Vector3d> hold_position_;
-  std::map<std::uint64_t, Eigen::Vector2f> hold_from_;  // the main tracks where the hold began
-  SO3 hold_R_W_C_;                                       // the main camera's orientation then
-  const Frontend* hold_sensor_ = nullptr;
+  std::size_t hold_start_ = 0;  // the frame the hold position is from
+  std::optional<std::size_t> released_;  // the frame the last hold ended
   SensorHealth health_;
   int main_ = SensorHealth::kFrames;
   double event_rate_ = 0;

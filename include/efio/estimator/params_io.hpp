@@ -88,7 +88,8 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("health.margin", &p.health.usable.margin, "px; no feature patch reaches an unusable pixel this close");
   add("health.min_usable_fraction", &p.health.min_usable_fraction, "a frame with less usable area is not tracked");
   add("health.agree_px", &p.health.agree_px, "px; a track this close to its landmark at the IMU prediction agrees");
-  add("health.switch_ratio", &p.health.switch_ratio, "the main sensor changes when the other has this many times its agreeing tracks");
+  add("health.main_min_score", &p.health.main_min_score, "agreeing frame tracks below which the events may become the main sensor");
+  add("health.switch_ratio", &p.health.switch_ratio, "the events become main when they score this many times more than the frames");
   add("health.reference_px", &p.health.reference_px, "px; a sensor's sigma scales by its median disagreement over this");
   add("health.max_sigma_scale", &p.health.max_sigma_scale, "largest scale of a sensor's reprojection sigma");
   add("health.lost_imu_chi2", &p.health.lost_imu_chi2, "lost when the median newest IMU factor chi2 over health.lost_frames exceeds");
@@ -96,6 +97,7 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("health.min_visual", &p.health.min_visual, "fewer visual residuals kept: a blind frame");
   add("health.max_blind_frames", &p.health.max_blind_frames, "blind frames in a row beyond which the estimate is IMU-only");
   add("hold.frames", &p.hold_frames, "frames over which the hover test measures motion");
+  add("hold.release_frames", &p.hold_release_frames, "frames (at most) over which a hold's motion is measured to end it (below the track history, 40)");
   add("max_speed", &p.max_speed, "m/s; a faster estimate is reset");
   add("max_imu_gap", &p.max_imu_gap, "s; a longer IMU gap stops the estimate, which restarts after it");
   add("backend_thread", &p.backend_thread, "run the backend on its own thread");

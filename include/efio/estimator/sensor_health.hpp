@@ -34,7 +34,14 @@ struct SensorHealthParams {
   /// px: a persistent track this close to its landmark's projection at the IMU-predicted
   /// pose agrees with the prediction.
   double agree_px = 2.0;
-  /// The main sensor changes when the other has this many times its agreeing tracks.
+  /// The main sensor is the standard camera (its corners are the better localised) while
+  /// it has `main_min_score` agreeing tracks; below, the events take over if they have
+  /// that many and score `switch_ratio` times more (a score: agreeing tracks plus a tenth
+  /// of the others), until the frames have twice `main_min_score` agreeing tracks or
+  /// score more than the events again. Switching costs (keyframes and the hover test
+  /// restart on the other sensor's tracks), so it is rare: a hover, where nothing has a
+  /// landmark yet, stays on the frames.
+  double main_min_score = 20.0;
   double switch_ratio = 1.5;
   /// A sensor's reprojection σ is scaled by its median disagreement with the prediction
   /// over `reference_px`, between 1 and `max_sigma_scale`.
@@ -44,8 +51,9 @@ struct SensorHealthParams {
   /// `lost_frames` frames beyond `lost_imu_chi2`.
   double lost_imu_chi2 = 150.0;
   std::size_t lost_frames = 8;
-  /// Blind: fewer than `min_visual` visual residuals kept in the optimisation, for longer
-  /// than `max_blind_frames` frames in a row: the IMU alone carries the estimate.
+  /// Blind: fewer than `min_visual` visual residuals of the newest frame kept in the
+  /// optimisation (the older frames' stay in the window), for longer than
+  /// `max_blind_frames` frames in a row: the IMU alone carries the estimate.
   std::size_t min_visual = 10;
   std::size_t max_blind_frames = 24;
 };
@@ -113,8 +121,7 @@ class SensorHealth {
     s.sigma_scale = std::isfinite(s.prediction_px) ? std::clamp(s.prediction_px / p_.reference_px, 1.0, p_.max_sigma_scale) : 1.0;
   }
 
-  /// The main sensor for this frame among those the estimator has: the one whose tracks
-  /// agree best with the prediction (agreeing tracks, then tracks), with hysteresis.
+  /// The main sensor for this frame among those the estimator has (see main_min_score).
   int chooseMain(bool has_events, bool has_frames) {
     if (!has_events) return main_ = kFrames;
     if (!has_frames) return main_ = kEvents;
@@ -122,22 +129,28 @@ class SensorHealth {
       const SensorState& x = sensors_[static_cast<std::size_t>(s)];
       return static_cast<double>(x.agreeing) + 0.1 * static_cast<double>(x.tracks);
     };
-    const int other = 1 - main_;
-    if (score(other) > p_.switch_ratio * std::max(score(main_), 1.0)) main_ = other;
+    const double frames = score(kFrames), events = score(kEvents);
+    const auto agreeing = [&](int s) { return static_cast<double>(sensors_[static_cast<std::size_t>(s)].agreeing); };
+    if (main_ == kFrames && agreeing(kFrames) < p_.main_min_score && agreeing(kEvents) >= p_.main_min_score &&
+        events > p_.switch_ratio * std::max(frames, 1.0))
+      main_ = kEvents;
+    else if (main_ == kEvents && (agreeing(kFrames) >= 2 * p_.main_min_score || frames > events))
+      main_ = kFrames;
     return main_;
   }
   int main() const { return main_; }
 
   /// After the optimisation: its per-sensor statistics, and whether the estimate is lost.
-  Verdict afterOptimization(const backend::OptimizationReport& r) {
+  /// `held`: a still or hold prior constrained the frame (a still or hovering camera sees
+  /// no parallax and has no landmarks, yet is not blind).
+  Verdict afterOptimization(const backend::OptimizationReport& r, bool held = false) {
     for (std::size_t s = 0; s < 2; ++s) {
       sensors_[s].residuals = r.residuals[s];
       sensors_[s].outliers = r.outliers[s];
       sensors_[s].rms_px = r.rms_px[s];
     }
     imu_chi2_ = r.imu_chi2;
-    const std::size_t kept = r.residuals[0] - r.outliers[0] + r.residuals[1] - r.outliers[1];
-    blind_ = kept < p_.min_visual ? blind_ + 1 : 0;
+    blind_ = r.newest[0] + r.newest[1] < p_.min_visual && !held ? blind_ + 1 : 0;
     if (r.imu_chi2 >= 0) recent_chi2_.push_back(r.imu_chi2);
     while (recent_chi2_.size() > p_.lost_frames) recent_chi2_.pop_front();
     if (recent_chi2_.size() == p_.lost_frames) {
