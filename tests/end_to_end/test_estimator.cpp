@@ -114,7 +114,7 @@ TEST_CASE("with the backend on its own thread every frame still gets an estimate
 }
 
 // No parallax, so no landmarks: without the hold prior the IMU alone drifted 27 cm in
-// 12 s (events, frames and IMU). Measured with it: 3.0 mm.
+// 12 s (events, frames and IMU). Measured with it: 2.5 mm.
 TEST_CASE("a hovering camera drifts less than 1 cm in 10 s with events, frames and IMU", "[e2e][estimator]") {
   const Recorded hover = simulate(sim::MotionKind::Hover, 10.0);
   const auto r = runOn<estimator::EventsFramesImu>(hover);

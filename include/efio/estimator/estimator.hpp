@@ -70,7 +70,7 @@ struct Params {
   /// (a turnaround) is followed by large motion. The hold ends as soon as the tracks have
   /// moved `hold_px` since it began (or over the last `hold_release_frames`, beyond which
   /// the gyro's drift fakes motion), however slowly: a slow motion is not a hover.
-  double hold_px = 1.0;
+  double hold_px = 1.5;
   std::size_t hold_frames = 12;
   std::size_t hold_release_frames = 36;
   SensorHealthParams health{};  ///< usable area, agreement, weights, the lost verdict
