@@ -134,15 +134,11 @@ TEST_CASE("the estimate is lost when the IMU residuals stay far beyond their noi
   p.lost_imu_chi2 = 100;
   SensorHealth health(p);
   efio::backend::OptimizationReport r;
-  r.residuals = {40, 60};
-  r.outliers = {1, 2};
-  r.rms_px = {0.8, 0.5};
+  r.newest = {40, 60};  // seeing well: never blind here
   for (double chi2 : {12.0, 20.0, 500.0, 15.0, 9.0, 600.0, 14.0, 700.0}) {  // spikes among normal values: healthy
     r.imu_chi2 = chi2;
     CHECK(health.afterOptimization(r) == Verdict::Healthy);
   }
-  CHECK(health.sensor(SensorHealth::kFrames).outliers == 2);
-  CHECK(health.sensor(SensorHealth::kEvents).rms_px == 0.8);
   r.imu_chi2 = 800;  // the last 5: 9, 600, 14, 700, 800, median 600
   CHECK(health.afterOptimization(r) == Verdict::Lost);
   health.restart();

@@ -599,6 +599,11 @@ class Estimator {
     o.keyframe = w.keyframe;
     o.imu_chi2 = report.imu_chi2;
     o.sensors = w.sensors;
+    for (std::size_t sensor = 0; sensor < 2; ++sensor) {
+      o.sensors[sensor].residuals = report.residuals[sensor];
+      o.sensors[sensor].outliers = report.outliers[sensor];
+      o.sensors[sensor].rms_px = report.rms_px[sensor];
+    }
     o.main_sensor = w.main_sensor;
     o.event_rate = w.event_rate;
     o.times = w.times;
@@ -647,7 +652,7 @@ class Estimator {
       r.state = recoverFromLoss(r.state);
       o.status = TrackingStatus::Lost;
       o.T_W_B = r.state.T_W_B;
-      o.T_W_C = r.state.T_W_B * rig_.camera(mainCamera()).T_B_C;
+      o.T_W_C = r.state.T_W_B * rig_.camera(C::use_frames ? camera::kStandardCamera : camera::kEventCamera).T_B_C;
       o.v_W = r.state.v_W;
       o.bias = r.state.bias;
       r.poses.clear();
@@ -661,8 +666,6 @@ class Estimator {
       healthy_.push_back(r.state);
       while (healthy_.size() > 2 && healthy_.back().t - healthy_.front().t > milliseconds(1500)) healthy_.pop_front();
     }
-    for (std::size_t s = 0; s < 2; ++s) o.sensors[s].residuals = r.report.residuals[s], o.sensors[s].outliers = r.report.outliers[s],
-                                        o.sensors[s].rms_px = r.report.rms_px[s];
     state_ = r.state;
     history_.push_back(r.state);
     while (history_.size() > 2 && history_.back().t - history_.front().t > milliseconds(1000)) history_.pop_front();

@@ -67,8 +67,9 @@ struct SensorState {
   double prediction_px = std::numeric_limits<double>::quiet_NaN();  ///< median disagreement
   double usable = 1.0;             ///< usable fraction of the image (frames)
   double sigma_scale = 1.0;        ///< applied to its reprojection σ
-  std::size_t residuals = 0, outliers = 0;  ///< in the last optimisation
-  double rms_px = 0;               ///< of the kept residuals in the last optimisation
+  /// In the optimisation of this frame (filled by the estimator from the backend's report).
+  std::size_t residuals = 0, outliers = 0;
+  double rms_px = 0;               ///< of the kept residuals
 };
 
 enum class Verdict {
@@ -140,15 +141,10 @@ class SensorHealth {
   }
   int main() const { return main_; }
 
-  /// After the optimisation: its per-sensor statistics, and whether the estimate is lost.
+  /// After the optimisation: whether the estimate is lost or blind.
   /// `held`: a still or hold prior constrained the frame (a still or hovering camera sees
   /// no parallax and has no landmarks, yet is not blind).
   Verdict afterOptimization(const backend::OptimizationReport& r, bool held = false) {
-    for (std::size_t s = 0; s < 2; ++s) {
-      sensors_[s].residuals = r.residuals[s];
-      sensors_[s].outliers = r.outliers[s];
-      sensors_[s].rms_px = r.rms_px[s];
-    }
     imu_chi2_ = r.imu_chi2;
     blind_ = r.newest[0] + r.newest[1] < p_.min_visual && !held ? blind_ + 1 : 0;
     if (r.imu_chi2 >= 0) recent_chi2_.push_back(r.imu_chi2);
