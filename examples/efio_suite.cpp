@@ -1,9 +1,12 @@
 // efio_suite: the hard-conditions suite (plugins/sim suite.hpp) in all three modes, with
 // the default parameters, and one table: per sequence the error of each mode and whether
 // the targets hold (E+F+I < 0.5 % and within 20 % of the better of E+I and F+I; a still
-// hover within 1 cm ATE; after a hover ends, within 2 cm).
-//   efio_suite [--duration S] [--only SUBSTRING] [--jobs N] [--params FILE.yaml] [--out FILE.md]
+// hover within 1 cm ATE; after a hover ends, within 2 cm). With --seeds N each sequence is
+// simulated with N seeds (the same form and scene, another trajectory and noise) and judged
+// on the mean: one seed's number is not to be believed.
+//   efio_suite [--duration S] [--seeds N] [--only SUBSTRING] [--jobs N] [--params FILE.yaml] [--out FILE.md]
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cstdio>
 #include <fstream>
@@ -24,6 +27,7 @@ namespace {
 
 const char* kUsage = R"(usage: efio_suite [options]
   --duration S       seconds per sequence (default 12)
+  --seeds N          seeds per sequence, judged on the mean (default 1)
   --only TEXT        only the sequences whose name contains TEXT (repeatable)
   --jobs N           sequences simulated and run at once (default: the number of cores)
   --params FILE      YAML overrides of estimator parameters, one set for every sequence
@@ -40,7 +44,8 @@ struct ModeResult {
 
 struct Row {
   sim::SuiteCase c;
-  ModeResult efi, ei, fi;
+  std::vector<std::array<ModeResult, 3>> runs;  // per seed: efi, ei, fi
+  ModeResult efi, ei, fi;                       // the mean over the seeds
   bool pass = false;
   std::string note;
 };
@@ -88,7 +93,21 @@ ModeResult runMode(const SourceInfo& info, const Batch& all, const sim::SuiteCas
   return m;
 }
 
+// The mean over the seeds of one mode (lost in any seed: lost).
+ModeResult mean(const Row& row, std::size_t mode) {
+  ModeResult m{0, 0, true};
+  for (const auto& run : row.runs) {
+    m.value += run[mode].value / static_cast<double>(row.runs.size());
+    m.resets += run[mode].resets;
+    m.ok = m.ok && run[mode].ok;
+  }
+  return m;
+}
+
 void judge(Row& row) {
+  row.efi = mean(row, 0);
+  row.ei = mean(row, 1);
+  row.fi = mean(row, 2);
   const double efi = row.efi.value, best = std::min(row.ei.value, row.fi.value);
   if (row.c.relative_only) {
     row.pass = efi <= 1.2 * best;
@@ -135,6 +154,7 @@ const char* metricName(sim::SuiteMetric m) {
 
 int main(int argc, char** argv) {
   double duration = 12;
+  unsigned seeds = 1;
   std::vector<std::string> only;
   unsigned jobs = std::max(1u, std::thread::hardware_concurrency());
   std::string out = "efio_suite.md", params;
@@ -146,6 +166,7 @@ int main(int argc, char** argv) {
         return argv[++i];
       };
       if (a == "--duration") duration = std::stod(value());
+      else if (a == "--seeds") seeds = static_cast<unsigned>(std::max(1, std::stoi(value())));
       else if (a == "--only") only.push_back(value());
       else if (a == "--jobs") jobs = static_cast<unsigned>(std::max(1, std::stoi(value())));
       else if (a == "--out") out = value();
@@ -168,29 +189,32 @@ int main(int argc, char** argv) {
     std::vector<Row> rows;
     for (auto& c : sim::hardSuite(duration)) {
       const bool wanted = only.empty() || std::any_of(only.begin(), only.end(), [&](const std::string& s) { return c.name.find(s) != std::string::npos; });
-      if (wanted) rows.push_back(Row{std::move(c), {}, {}, {}, false, {}});
+      if (wanted) rows.push_back(Row{std::move(c), std::vector<std::array<ModeResult, 3>>(seeds), {}, {}, {}, false, {}});
     }
     if (rows.empty()) throw ConfigError("efio_suite: no sequence matches --only");
     std::atomic<std::size_t> next{0};
     std::mutex print;
     auto worker = [&] {
-      for (std::size_t i; (i = next++) < rows.size();) {
-        Row& row = rows[i];
-        sim::SimSource s(row.c.params);
+      for (std::size_t job; (job = next++) < rows.size() * seeds;) {
+        Row& row = rows[job / seeds];
+        const std::size_t k = job % seeds;
+        sim::SuiteCase c = row.c;
+        c.params.seed += 1000 * static_cast<unsigned>(k);  // the suite's own seeds are 20..50
+        sim::SimSource s(c.params);
         const Batch all = readAll(s);
-        row.efi = runMode<estimator::EventsFramesImu>(s.info(), all, row.c, params);
-        row.ei = runMode<estimator::EventsImu>(s.info(), all, row.c, params);
-        row.fi = runMode<estimator::FramesImu>(s.info(), all, row.c, params);
-        judge(row);
+        auto& run = row.runs[k];
+        run[0] = runMode<estimator::EventsFramesImu>(s.info(), all, c, params);
+        run[1] = runMode<estimator::EventsImu>(s.info(), all, c, params);
+        run[2] = runMode<estimator::FramesImu>(s.info(), all, c, params);
         std::lock_guard lock(print);
-        std::fprintf(stderr, "efio_suite: %-26s efi %-18s ei %-18s fi %-18s %s\n", row.c.name.c_str(),
-                     format(row.efi, row.c.metric).c_str(), format(row.ei, row.c.metric).c_str(),
-                     format(row.fi, row.c.metric).c_str(), row.pass ? "ok" : row.note.c_str());
+        std::fprintf(stderr, "efio_suite: %-26s seed %-5u efi %-18s ei %-18s fi %-18s\n", row.c.name.c_str(), c.params.seed,
+                     format(run[0], row.c.metric).c_str(), format(run[1], row.c.metric).c_str(), format(run[2], row.c.metric).c_str());
       }
     };
     std::vector<std::thread> threads;
-    for (unsigned k = 0; k < std::min<std::size_t>(jobs, rows.size()); ++k) threads.emplace_back(worker);
+    for (unsigned k = 0; k < std::min<std::size_t>(jobs, rows.size() * seeds); ++k) threads.emplace_back(worker);
     for (auto& t : threads) t.join();
+    for (Row& row : rows) judge(row);
 
     std::ostringstream md;
     md << "| sequence | condition | metric | E+F+I | E+I | F+I | target |\n|---|---|---|---|---|---|---|\n";
@@ -201,7 +225,9 @@ int main(int argc, char** argv) {
          << "** | " << format(r.ei, r.c.metric) << " | " << format(r.fi, r.c.metric) << " | " << (r.pass ? (r.c.relative_only ? "met (relative only)" : "met") : "**missed**: " + r.note)
          << " |\n";
     }
-    md << "\n" << passed << " of " << rows.size() << " sequences meet their targets (" << duration << " s each).\n";
+    md << "\n" << passed << " of " << rows.size() << " sequences meet their targets (" << duration << " s each";
+    if (seeds > 1) md << ", the mean of " << seeds << " seeds";
+    md << ").\n";
     std::cout << md.str();
     std::ofstream(out) << md.str();
     return passed == rows.size() ? 0 : 1;

@@ -20,9 +20,9 @@ add_executable(efio_unit_tests
   imu/test_static_init.cpp
   backend/test_factors.cpp backend/test_marginalization.cpp
   eval/test_metrics.cpp
-  estimator/test_params.cpp estimator/test_sensor_health.cpp
+  estimator/test_params.cpp estimator/test_sensor_health.cpp estimator/test_dynamic_init.cpp
   test_umbrella.cpp)
-target_link_libraries(efio_unit_tests PRIVATE efio::core efio_catch_main)
+target_link_libraries(efio_unit_tests PRIVATE efio::core efio::estimator efio::sim efio_catch_main)
 target_compile_definitions(efio_unit_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 efio_target_warnings(efio_unit_tests)
 catch_discover_tests(efio_unit_tests PROPERTIES LABELS unit)

@@ -132,6 +132,7 @@ struct Output {
   std::size_t tracks_events = 0, tracks_frames = 0, landmarks_in_window = 0;
   bool still = false;  ///< the zero-velocity prior was applied
   bool hold = false;   ///< the position-hold prior was applied (a hover)
+  double hover_px = std::nan("");  ///< the hover test's median track motion, rotation removed (px)
   bool keyframe = false;
   /// Per sensor (SensorHealth::kEvents, kFrames): tracks, agreement with the prediction,
   /// weight, residuals; the main sensor; the newest IMU factor's χ²; the event rate (ev/s).
@@ -256,6 +257,7 @@ class Estimator {
     std::array<SensorState, 2> sensors{};
     int main_sensor = SensorHealth::kFrames;
     double event_rate = 0;
+    double hover_px = std::nan("");
     StageTimes times;
   };
   struct Result {
@@ -491,7 +493,8 @@ class Estimator {
       const auto then = std::find_if(recent_.begin(), recent_.end(), [&](const Recent& r) {
         return r.index >= hold_start_ && w.index - r.index <= p_.hold_release_frames;
       });
-      if (then == recent_.end() || !(motionFrom(*then) < p_.hold_px)) {
+      w.hover_px = then == recent_.end() ? std::nan("") : motionFrom(*then);
+      if (then == recent_.end() || !(w.hover_px < p_.hold_px)) {
         hold_position_.reset();
         released_ = w.index;
       }
@@ -499,7 +502,8 @@ class Estimator {
       // A new hold measures from after the last one ended: from before, it would pull the
       // estimate back to where the motion that ended it began.
       const Recent& then = recent_[recent_.size() - 1 - p_.hold_frames];
-      if ((!released_ || then.index >= *released_) && motionFrom(then) < p_.hold_px) {
+      w.hover_px = motionFrom(then);
+      if ((!released_ || then.index >= *released_) && w.hover_px < p_.hold_px) {
         hold_position_ = then.T_W_B.translation();
         hold_start_ = then.index;
       }
@@ -596,6 +600,7 @@ class Estimator {
     o.landmarks_in_window = r.landmarks.size();
     o.still = w.motion.still;
     o.hold = w.motion.hold.has_value();
+    o.hover_px = w.hover_px;
     o.keyframe = w.keyframe;
     o.imu_chi2 = report.imu_chi2;
     o.sensors = w.sensors;

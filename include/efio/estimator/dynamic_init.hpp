@@ -1,0 +1,107 @@
+#pragma once
+// Dynamic (in-motion) visual-inertial initialisation, after Martinelli's closed form
+// (IJCV 2014) in the linear form of Kaiser et al. (RA-L 2017): with the rotations from the
+// gyroscope, every bearing of a tracked point gives two equations that are linear in the
+// point, the velocity at the first frame and gravity, since the camera centres follow
+// from them and the preintegrated accelerometer. No visual structure-from-motion, no scale
+// factor: the IMU's metres are in the equations. The points are eliminated (Schur
+// complement), leaving a 6×6 system; gravity's magnitude is then a check of the solution
+// (too little parallax or acceleration shows as a wrong |g| or an uncertain velocity),
+// and it is fixed at its known value for the final velocity.
+//
+// It waits (and says why) while the tracks are too short, the parallax too small, the
+// velocity unobservable (constant velocity: the scale is free) or the solution
+// inconsistent. The gyroscope bias is taken as given (zero, or a previous estimate):
+// over a second its error bends the rotations by less than the tracks can tell, and the
+// sliding window estimates it from there.
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "efio/camera/rig.hpp"
+#include "efio/core/imu_sample.hpp"
+#include "efio/core/se3.hpp"
+#include "efio/core/time.hpp"
+#include "efio/imu/noise.hpp"
+#include "efio/imu/propagation.hpp"
+
+namespace efio::estimator {
+
+struct DynamicInitParams {
+  double min_duration = 0.5;      ///< s of tracks before a first attempt
+  double max_duration = 1.5;      ///< s; older frames are dropped
+  std::size_t min_points = 20;    ///< points with enough parallax
+  std::size_t min_views = 4;      ///< frames a point is seen in
+  double min_parallax = 0.03;     ///< rad, rotation removed, between a point's first and last bearing
+  /// m/s², RMS of the specific force about its mean (rotation removed) over the window:
+  /// hand-held motion gives 0.5-3; a constant velocity 0 (the scale is then free)
+  double min_excitation = 0.25;
+  double max_gravity_error = 0.05;   ///< relative error of the solved |g|
+  double max_velocity_sigma = 0.05;  ///< m/s, the velocity's standard deviation from the bearings' noise
+  double bearing_sigma = 0.005;      ///< rad, a tracked bearing's noise (≈1 px at f = 200)
+  double max_rms_error = 0.01;       ///< rad, RMS bearing error of the solution
+  double gravity = imu::kGravity;        ///< m/s²
+};
+
+class DynamicInitializer {
+ public:
+  enum class Status {
+    Collecting,   ///< not enough frames yet
+    Waiting,      ///< an attempt failed: reason() says why; it tries again on later frames
+    Initialized,  ///< state() and landmarks() are valid
+  };
+  /// One bearing of a tracked point (unit vector in the camera frame).
+  struct Bearing {
+    std::uint64_t id;
+    Eigen::Vector3d f;
+  };
+
+  DynamicInitializer(const camera::ImuNoise& noise, const SE3& T_B_C, DynamicInitParams params = {},
+                     imu::Bias bias = {});
+
+  /// Feeds one frame at `t`: the IMU samples since the previous frame (their first may be
+  /// the previous frame's boundary sample, the last must reach t) and the bearings seen in it.
+  Status addFrame(Timestamp t, std::span<const ImuSample> imu, std::vector<Bearing> bearings);
+  /// Forgets everything (after a gap in the data).
+  void reset();
+
+  Status status() const { return status_; }
+  const std::string& reason() const { return reason_; }
+  /// The state at the last frame: W has gravity along −z and the first frame's heading.
+  const imu::NavState& state() const { return state_; }
+  /// The points, in W.
+  const std::map<std::uint64_t, Eigen::Vector3d>& landmarks() const { return landmarks_; }
+
+ private:
+  struct Frame {
+    Timestamp t;
+    std::vector<Bearing> bearings;
+  };
+  // The preintegration from the first frame to each frame: R_B0_Bk, Δv, Δp, Δt.
+  struct Delta {
+    SO3 R;
+    Eigen::Vector3d v, p;
+    double dt;
+  };
+  std::vector<Delta> integrate() const;
+  bool solve();
+
+  camera::ImuNoise noise_;
+  SE3 T_B_C_;
+  DynamicInitParams p_;
+  imu::Bias bias_;
+  std::deque<Frame> frames_;
+  std::vector<ImuSample> imu_;  // from the first frame on
+  Status status_ = Status::Collecting;
+  std::string reason_ = "collecting tracks for the dynamic initialisation";
+  imu::NavState state_;
+  std::map<std::uint64_t, Eigen::Vector3d> landmarks_;
+};
+
+}  // namespace efio::estimator
