@@ -23,7 +23,7 @@ target_compile_features(efio_core INTERFACE cxx_std_20)
 target_link_libraries(efio_core INTERFACE ${EFIO_CORE_DEPENDENCIES})
 
 # ---- efio::estimator: the shipped estimator configurations, compiled once ------------
-add_library(efio_estimator STATIC src/estimator/estimator.cpp src/estimator/dynamic_init.cpp)
+add_library(efio_estimator STATIC src/estimator/estimator.cpp)
 add_library(efio::estimator ALIAS efio_estimator)
 set_target_properties(efio_estimator PROPERTIES EXPORT_NAME estimator POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(efio_estimator PUBLIC efio::core)

@@ -10,12 +10,14 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "common/open_dataset.hpp"
 #include "common/plot.hpp"
 #include "common/progress.hpp"
 #include "efio/core/memory_source.hpp"
+#include "efio/core/slice_source.hpp"
 #include "efio/estimator/diagnostics.hpp"
 #include "efio/estimator/params_io.hpp"
 #include "efio/estimator/run.hpp"
@@ -43,11 +45,14 @@ const char* kUsage = R"(usage: efio_run [options]
   --params FILE      YAML overrides of estimator parameters (see --print-params)
   --out DIR          output folder (default: efio_out)
   --threads N        1: deterministic single thread (default); 2: backend on its own thread
+  --start T          run on the data from T s after its first measurement (a start in motion)
+  --duration D       and for D s only (default: to the end)
   --sim-duration S   length of the built-in sequence in seconds (default 10)
   --sim-scene NAME   its scene: poster, boxes, shapes or a scene YAML (default poster)
   --sim-motion M     its motion: 6dof, translation or hover (default 6dof)
   --sim-lights-off T,D  lights off from T for D seconds
   --sim-hdr          HDR spotlights (parts of the scene 100x brighter)
+  --sim-seed N       the simulation's seed (trajectory, noise; efio_suite --seeds prints them)
   --sim-case NAME    a sequence of the hard-conditions suite (efio_suite --list), instead of the above
   --print-params     print every parameter with its default and exit
 )";
@@ -59,6 +64,8 @@ struct Options {
   std::string dataset, mode = "all", calib, imu, params, out = "efio_out", live, serial;
   int threads = 1;
   double sim_duration = 10.0;
+  std::optional<unsigned> sim_seed;
+  double start = 0, duration = 0;  // the slice of the data run on (duration 0: to the end)
   std::string sim_scene = "poster", sim_motion = "6dof", sim_case;
   double lights_off_start = -1, lights_off_duration = 0;
   bool sim_hdr = false;
@@ -95,6 +102,7 @@ Recorded simulate(const Options& o) {
   p.illumination.lights_off_start = o.lights_off_start;
   p.illumination.lights_off_duration = o.lights_off_duration;
   if (!o.sim_case.empty()) p = sim::suiteCase(o.sim_case, o.sim_duration).params;
+  if (o.sim_seed) p.seed = *o.sim_seed;
   sim::SimSource s(p);
   examples::Progress progress("simulating", o.sim_duration);
   Recorded r{s.info(), readAll(s, [&](const Batch& b) {
@@ -262,6 +270,9 @@ int main(int argc, char** argv) {
       else if (a == "--out") o.out = value();
       else if (a == "--threads") o.threads = std::stoi(value());
       else if (a == "--sim-duration") o.sim_duration = std::stod(value());
+      else if (a == "--start") o.start = std::stod(value());
+      else if (a == "--sim-seed") o.sim_seed = static_cast<unsigned>(std::stoul(value()));
+      else if (a == "--duration") o.duration = std::stod(value());
       else if (a == "--sim-scene") o.sim_scene = value();
       else if (a == "--sim-motion") o.sim_motion = value();
       else if (a == "--sim-hdr") o.sim_hdr = true;
@@ -311,6 +322,7 @@ int main(int argc, char** argv) {
       for (const auto& w : rig.warnings) std::cerr << "efio_run: warning: " << w << '\n';
     } else if (o.dataset.empty()) {
       if (o.sim_duration < 4.0) throw ConfigError("--sim-duration must be at least 4 s");
+      if (!o.sim_case.empty() && o.start == 0) o.start = sim::suiteCase(o.sim_case, o.sim_duration).start;  // a start in motion
       recorded = simulate(o);
       rig = recorded->rig;
     } else {
@@ -318,9 +330,15 @@ int main(int argc, char** argv) {
       rig = datasetRig(o, opened->info());
       for (const auto& w : rig.warnings) std::cerr << "efio_run: warning: " << w << '\n';
     }
+    if (!(o.start >= 0) || !(o.duration >= 0)) throw ConfigError("--start and --duration must be seconds, 0 or more");
+    if (!o.live.empty() && (o.start > 0 || o.duration > 0)) throw ConfigError("--start and --duration apply to recorded data, not --live");
+    const auto slice = [&](std::unique_ptr<Source> s) -> std::unique_ptr<Source> {
+      if (o.start == 0 && o.duration == 0) return s;
+      return std::make_unique<SliceSource>(std::move(s), o.start, o.duration);
+    };
     auto source = [&]() -> std::unique_ptr<Source> {
-      if (recorded) return std::make_unique<MemorySource>(recorded->info, recorded->all);
-      auto s = opened ? std::move(opened) : examples::openDataset(o.dataset);
+      if (recorded) return slice(std::make_unique<MemorySource>(recorded->info, recorded->all));
+      auto s = slice(opened ? std::move(opened) : examples::openDataset(o.dataset));
       const auto& info = s->info();
       for (std::size_t role : {camera::kEventCamera, camera::kStandardCamera}) {
         const auto& c = rig.camera(role).camera;
@@ -331,7 +349,8 @@ int main(int argc, char** argv) {
       }
       return s;
     };
-    const double expected = recorded ? o.sim_duration : 0.0;
+    double expected = recorded ? std::max(0.0, o.sim_duration - o.start) : 0.0;
+    if (o.duration > 0) expected = recorded ? std::min(expected, o.duration) : o.duration;
     std::vector<ModeReport> reports;
     auto one = [&]<class C>() {
       auto s = source();
@@ -340,6 +359,8 @@ int main(int argc, char** argv) {
         std::cerr << "efio_run: mode " << C::name << ": " << n << " IMU sample(s) rejected (non-finite or beyond 200 m/s², 40 rad/s)\n";
       if (const auto& stats = reports.back().run.stats; !stats.initialized_at)
         std::cerr << "efio_run: mode " << C::name << ": never initialised (" << stats.init_message << ")\n";
+      else
+        std::fprintf(stderr, "efio_run: mode %s: %s at t = %.3f s\n", C::name, stats.init_message.c_str(), nsToSeconds(*stats.initialized_at));
       if (!reports.back().metrics && reports.back().run.ground_truth.empty())
         std::cerr << "efio_run: " << s->info().name << " has no ground truth: trajectory written, metrics omitted\n";
       writeOutputs(reports.back(), fs::path(o.out) / C::name);

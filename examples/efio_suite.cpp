@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "efio/core/memory_source.hpp"
+#include "efio/core/slice_source.hpp"
 #include "efio/estimator/params_io.hpp"
 #include "efio/estimator/run.hpp"
 #include "efio/eval/metrics.hpp"
@@ -39,6 +40,7 @@ Exit status 1 when a target is missed.
 struct ModeResult {
   double value = 0;  // the case's metric: % of distance, or m
   std::size_t resets = 0;
+  double init_after = 0;  // s of data before the first estimate
   bool ok = false;   // estimated to the end, finite
 };
 
@@ -72,12 +74,14 @@ double worstAfter(const estimator::RunResult& r, double from) {
 
 template <class C>
 ModeResult runMode(const SourceInfo& info, const Batch& all, const sim::SuiteCase& c, const std::string& params) {
-  MemorySource source(info, all);
+  std::unique_ptr<Source> source = std::make_unique<MemorySource>(info, all);
+  if (c.start > 0) source = std::make_unique<SliceSource>(std::move(source), c.start);
   estimator::Params<C> p;
   if (!params.empty()) estimator::applyParams(params, p);
-  const auto r = estimator::run<C>(source, c.params.rig, p);
+  const auto r = estimator::run<C>(*source, c.params.rig, p);
   ModeResult m;
   m.resets = r.stats.reinitializations;
+  if (!r.estimate.empty()) m.init_after = nsToSeconds(r.estimate.front().t) - c.start;
   const Timestamp end = secondsToNs(c.params.trajectory.duration);
   m.ok = r.estimate.size() >= 2 && r.estimate.back().t > end - milliseconds(500);
   for (const auto& e : r.estimate) m.ok = m.ok && e.pose.translation().allFinite();
@@ -95,9 +99,11 @@ ModeResult runMode(const SourceInfo& info, const Batch& all, const sim::SuiteCas
 
 // The mean over the seeds of one mode (lost in any seed: lost).
 ModeResult mean(const Row& row, std::size_t mode) {
-  ModeResult m{0, 0, true};
+  ModeResult m;
+  m.ok = true;
   for (const auto& run : row.runs) {
     m.value += run[mode].value / static_cast<double>(row.runs.size());
+    m.init_after = std::max(m.init_after, run[mode].init_after);
     m.resets += run[mode].resets;
     m.ok = m.ok && run[mode].ok;
   }
@@ -119,6 +125,16 @@ void judge(Row& row) {
       row.pass = efi < 0.5 && efi <= 1.2 * best;
       if (efi >= 0.5) row.note = "E+F+I >= 0.5 %";
       else if (efi > 1.2 * best) row.note = "E+F+I worse than the better single sensor by > 20 %";
+      if (row.c.start > 0) {  // a start in motion: also E+I within 1 %, every mode initialised within 1 s
+        const double late = std::max({row.efi.init_after, row.ei.init_after, row.fi.init_after});
+        if (row.pass && row.ei.value >= 1.0) {
+          row.pass = false;
+          row.note = "E+I >= 1 %";
+        } else if (row.pass && late > 1.0) {
+          row.pass = false;
+          row.note = "initialised after more than 1 s of data";
+        }
+      }
       break;
     case sim::SuiteMetric::StillHover:
       row.pass = efi <= 0.01;

@@ -50,7 +50,8 @@ if(EFIO_BUILD_EXAMPLES)
 endif()
 
 # End to end: the estimators on simulated sequences, and efio_run (Release for meaningful numbers).
-add_executable(efio_e2e_tests end_to_end/test_estimator.cpp end_to_end/test_faults.cpp end_to_end/test_hard_conditions.cpp)
+add_executable(efio_e2e_tests end_to_end/test_estimator.cpp end_to_end/test_faults.cpp end_to_end/test_hard_conditions.cpp
+  end_to_end/test_start_in_motion.cpp)
 target_link_libraries(efio_e2e_tests PRIVATE efio::estimator efio::sim efio_catch_main)
 target_compile_definitions(efio_e2e_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 efio_target_warnings(efio_e2e_tests)

@@ -107,8 +107,9 @@ TEST_CASE("efio_run on an ECD folder without ground truth writes the trajectory 
   CHECK(!fs::exists(dir / "out" / "fi" / "metrics.json"));
 }
 
-// The real recording is 0.13 s long: too short for the static initialisation (1 s), which
-// efio_run says; the calib.txt takes the file's 346x260.
+// The real recording is 0.13 s long: too short for the static initialisation (1 s) and
+// for the dynamic one (0.5 s of tracks), which efio_run says; the calib.txt takes the
+// file's 346x260.
 TEST_CASE("efio_run reads an AEDAT 4.0 file with a calib.txt of its size", "[e2e][programs][aedat]") {
   const fs::path dir = efio::test::scratchDir("efio_run_aedat");
   {
@@ -119,7 +120,8 @@ TEST_CASE("efio_run reads an AEDAT 4.0 file with a calib.txt of its size", "[e2e
                         (dir / "calib.txt").string() + " --mode efi --out " + (dir / "out").string());
   INFO(r.output);
   CHECK(r.status == 0);
-  CHECK_THAT(r.output, Catch::Contains("efio_run: mode efi: never initialised (collecting still data)\n"));
+  CHECK_THAT(r.output, Catch::Contains("efio_run: mode efi: never initialised (static: collecting still data; dynamic: collecting "
+                                       "tracks for the dynamic initialisation (0.08 of 0.50 s))\n"));
   CHECK(fs::exists(dir / "out" / "efi" / "trajectory.txt"));
 }
 

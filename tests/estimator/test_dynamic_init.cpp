@@ -1,12 +1,14 @@
 // The dynamic initialisation on exact kinematics: bearings of random points seen from a
 // moving camera (with pixel-level noise) and the IMU that the motion implies.
+#include "efio/estimator/dynamic_init.hpp"
+#undef CHECK  // glog's CHECK, from Ceres
+
 #include <catch2/catch.hpp>
 
 #include <cmath>
 #include <functional>
 #include <random>
 
-#include "efio/estimator/dynamic_init.hpp"
 #include "efio/plugins/sim/trajectory.hpp"
 
 using namespace efio;
@@ -26,7 +28,7 @@ struct Outcome {
 };
 
 // Feeds frames at 24 Hz and the IMU at 1 kHz from t0 for up to `seconds`.
-Outcome run(const Motion& m, double t0, double seconds, unsigned seed, double noise_rad = 0.0025) {
+Outcome run(const Motion& m, double t0, double seconds, unsigned seed, double noise_rad = 0.001) {
   const SE3 T_B_C(SO3::exp(Eigen::Vector3d(0.01, -0.02, 0.015)), Eigen::Vector3d(0.02, -0.01, 0.005));
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1, 1);
@@ -46,7 +48,7 @@ Outcome run(const Motion& m, double t0, double seconds, unsigned seed, double no
     s.gyro = k.omega_B;
     return s;
   };
-  DynamicInitializer init(camera::ImuNoise{}, T_B_C);
+  DynamicInitializer init(camera::ImuNoise{}, {SE3(), T_B_C});
   Outcome out;
   const double frame_dt = 1.0 / 24;
   for (int f = 0; f * frame_dt <= seconds; ++f) {
@@ -59,7 +61,7 @@ Outcome run(const Motion& m, double t0, double seconds, unsigned seed, double no
     for (std::size_t i = 0; i < points.size(); ++i) {
       const Eigen::Vector3d q = T_C_W * points[i];
       if (q.z() < 0.1 || std::abs(q.x() / q.z()) > 0.9 || std::abs(q.y() / q.z()) > 0.7) continue;  // in view
-      bearings.push_back({i, (q.normalized() + Eigen::Vector3d(n(rng), n(rng), n(rng))).normalized()});
+      bearings.push_back({i, (q.normalized() + Eigen::Vector3d(n(rng), n(rng), n(rng))).normalized(), 1});
     }
     out.status = init.addFrame(secondsToNs(t), imu, bearings);
     out.reason = init.reason();

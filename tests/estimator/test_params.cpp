@@ -25,7 +25,7 @@ TEST_CASE("parameter overrides apply, flat and nested", "[estimator][params]") {
   CHECK(p.backend.frames == 7);
   CHECK(p.window.count == 20000);
   CHECK(p.backend_thread);
-  CHECK(p.init.window == efio::milliseconds(500));
+  CHECK(p.init.still.window == efio::milliseconds(500));
 }
 
 TEST_CASE("every parameter prints with its default, once", "[estimator][params]") {

@@ -1,12 +1,13 @@
 #pragma once
 // An estimator is composed at compile time from policies named by a Config: the event
-// window, the depth source of motion compensation, the feature detector and tracker, and
-// the backend, plus which cameras it uses. Three configurations ship (and are compiled
+// window, the depth source of motion compensation, the feature detector and tracker, the
+// backend and the initialisation, plus which cameras it uses. Three configurations ship (and are compiled
 // once, in the efio::estimator library); docs/writing-a-policy.md shows how to write more.
 #include <concepts>
 
 #include "efio/backend/backend.hpp"
 #include "efio/events/depth.hpp"
+#include "efio/estimator/initializer.hpp"
 #include "efio/events/window.hpp"
 #include "efio/features/detector.hpp"
 #include "efio/features/tracker.hpp"
@@ -27,17 +28,20 @@ concept Config = requires {
   typename C::Detector;
   typename C::Tracker;
   typename C::Backend;
+  typename C::Initializer;
 } && events::EventWindow<typename C::Window> && events::DepthSource<typename C::Depth> &&
-    features::Detector<typename C::Detector> && features::Tracker<typename C::Tracker> && (C::use_events || C::use_frames);
+    features::Detector<typename C::Detector> && features::Tracker<typename C::Tracker> &&
+    Initializer<typename C::Initializer> && (C::use_events || C::use_frames);
 
 /// The paper's policies: N events per window, median landmark depth, FAST on a grid, KLT,
-/// the Ceres sliding window.
+/// the Ceres sliding window; initialisation still or in motion, whichever comes first.
 struct PaperPolicies {
   using Window = events::FixedCountWindow;
   using Depth = events::MedianLandmarkDepth;
   using Detector = features::FastGridDetector;
   using Tracker = features::PyramidalKlt;
   using Backend = backend::CeresSlidingWindow;
+  using Initializer = StaticOrDynamicInit;
 };
 
 /// Events, frames and IMU: the paper's fusion ("Ultimate SLAM").

@@ -14,6 +14,7 @@
 // inconsistent. The gyroscope bias is taken as given (zero, or a previous estimate):
 // over a second its error bends the rotations by less than the tracks can tell, and the
 // sliding window estimates it from there.
+#include <array>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -42,10 +43,13 @@ struct DynamicInitParams {
   /// m/s², RMS of the specific force about its mean (rotation removed) over the window:
   /// hand-held motion gives 0.5-3; a constant velocity 0 (the scale is then free)
   double min_excitation = 0.25;
-  double max_gravity_error = 0.05;   ///< relative error of the solved |g|
+  double max_gravity_error = 0.02;   ///< relative error of the solved |g|
   double max_velocity_sigma = 0.05;  ///< m/s, the velocity's standard deviation from the bearings' noise
-  double bearing_sigma = 0.005;      ///< rad, a tracked bearing's noise (≈1 px at f = 200)
-  double max_rms_error = 0.01;       ///< rad, RMS bearing error of the solution
+  /// rad, a tracked bearing's noise per camera (the rig's index: events, frames). Event
+  /// frames before initialisation are rendered with the rotation only, so their corners
+  /// smear along the translation (about 1 px at f = 200); the frames' corners do not.
+  std::array<double, 2> bearing_sigma = {0.005, 0.002};
+  double max_rms_sigmas = 1.0;       ///< RMS bearing error of the solution, in bearing_sigma
   double gravity = imu::kGravity;        ///< m/s²
 };
 
@@ -56,13 +60,19 @@ class DynamicInitializer {
     Waiting,      ///< an attempt failed: reason() says why; it tries again on later frames
     Initialized,  ///< state() and landmarks() are valid
   };
-  /// One bearing of a tracked point (unit vector in the camera frame).
+  /// One bearing of a tracked point: a unit vector in the frame of camera `camera` (the
+  /// rig's index: the event camera or the standard camera).
   struct Bearing {
     std::uint64_t id;
     Eigen::Vector3d f;
+    std::size_t camera = 0;
+    /// s: the translation the bearing shows is this long before the frame (an event frame
+    /// rendered with the rotation only: about half its window)
+    double lag = 0;
   };
 
-  DynamicInitializer(const camera::ImuNoise& noise, const SE3& T_B_C, DynamicInitParams params = {},
+  /// `T_B_C`: the rig's cameras in the body (IMU) frame, by index.
+  DynamicInitializer(const camera::ImuNoise& noise, std::array<SE3, 2> T_B_C, DynamicInitParams params = {},
                      imu::Bias bias = {});
 
   /// Feeds one frame at `t`: the IMU samples since the previous frame (their first may be
@@ -77,6 +87,8 @@ class DynamicInitializer {
   const imu::NavState& state() const { return state_; }
   /// The points, in W.
   const std::map<std::uint64_t, Eigen::Vector3d>& landmarks() const { return landmarks_; }
+  /// The body's pose at each frame of the solution, by frame time, in W.
+  const std::map<Timestamp, SE3>& poses() const { return poses_; }
 
  private:
   struct Frame {
@@ -93,7 +105,7 @@ class DynamicInitializer {
   bool solve();
 
   camera::ImuNoise noise_;
-  SE3 T_B_C_;
+  std::array<SE3, 2> T_B_C_;
   DynamicInitParams p_;
   imu::Bias bias_;
   std::deque<Frame> frames_;
@@ -102,6 +114,9 @@ class DynamicInitializer {
   std::string reason_ = "collecting tracks for the dynamic initialisation";
   imu::NavState state_;
   std::map<std::uint64_t, Eigen::Vector3d> landmarks_;
+  std::map<Timestamp, SE3> poses_;
 };
 
 }  // namespace efio::estimator
+
+#include "efio/estimator/detail/dynamic_init_impl.hpp"

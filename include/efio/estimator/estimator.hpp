@@ -61,7 +61,7 @@ struct Params {
   std::size_t min_window_events = 500;  ///< fewer events: no event frame
   features::FrontendParams frontend = estimatorFrontendDefaults();
   features::KeyframeSelector::Params keyframes{};
-  imu::StaticInitParams init{};
+  InitParams init{};  ///< still and in-motion initialisation (Config::Initializer)
   events::EventRateGate::Params still_events{};  ///< the paper's no-motion detector
   /// Barely moving (a hover): the median track motion of the main sensor's frontend over
   /// the last `hold_frames` frames, rotation removed, below `hold_px`. The backend then
@@ -160,7 +160,7 @@ class Estimator {
   using Frontend = features::Frontend<typename C::Detector, typename C::Tracker>;
 
   Estimator(const camera::Rig& rig, ParamsType params = {})
-      : rig_(rig), p_(params), init_(rig.imu, params.init), window_(params.window), depth_(params.depth),
+      : rig_(rig), p_(params), init_(rig, params.init), window_(params.window), depth_(params.depth),
         renderer_(rig.camera(camera::kEventCamera).camera, params.event_frame), gate_(params.still_events),
         events_(kEventBufferCapacity), health_(params.health) {
     makeFrontends();
@@ -200,7 +200,8 @@ class Estimator {
     }
     predict(b, w);
     handed_ = w.predicted;
-    track(b, w);
+    if (adopted_ == b.index) judgeTracks(w);  // the initialisation's tracks, already at this frame
+    else track(b, w);
     // The backend of the previous frame must be done before this one enters it.
     if (job_.valid()) out.push_back(collect());
     if (restart_pending_ && p_.backend_thread) {
@@ -345,18 +346,81 @@ class Estimator {
     health_.restart();
   }
 
+  // Feeds the initialiser; an initialiser that needs tracks gets the bearings that the
+  // frontends track at rotation-only poses (the gyroscope's, from an arbitrary start).
   void initialize(const Bundle& b) {
-    const auto status = init_.add(b.imu);
+    InitFrame f{b.t, b.imu, {}};
+    if constexpr (C::Initializer::needs_tracks) f.bearings = provisionalBearings(b);
+    const InitStatus status = init_.add(f);
     stats_.init_message = init_.reason();
-    if (status == imu::StaticInitializer::Status::Initialized) {
-      imu::NavState s = init_.state();
-      s.t = b.t;  // still: the state holds up to the bundle's time
-      state_ = s;
-      stats_.initialized_at = b.t;
-      fresh_ = true;
-    } else if (status == imu::StaticInitializer::Status::Moving || status == imu::StaticInitializer::Status::StaticIntervalTooShort) {
-      init_ = imu::StaticInitializer(rig_.imu, p_.init);  // wait for the next still interval
+    if (status != InitStatus::Initialized) return;
+    state_ = init_.state();
+    stats_.initialized_at = b.t;
+    fresh_ = true;
+    provisional_.reset();
+    if constexpr (requires { init_.landmarks(); init_.poses(); }) {
+      if (!init_.poses().empty()) {
+        adoptInitialTracks(b);
+        return;
+      }
     }
+    restartFrontends();  // their tracks were at provisional poses
+  }
+
+  // The tracks of an initialisation in motion go on: the frontends' frames get the poses
+  // it solved (in W) and its points become their landmarks.
+  void adoptInitialTracks(const Bundle& b) {
+    const auto rebase = [&](Frontend* f, std::size_t camera) {
+      if (!f) return;
+      std::map<std::size_t, SE3> T_W_C;
+      for (const auto& [t, T_W_B] : init_.poses())
+        if (const auto it = provisional_frames_.find(t); it != provisional_frames_.end())
+          T_W_C[it->second] = T_W_B * rig_.camera(camera).T_B_C;
+      f->rebase(T_W_C, init_.landmarks());
+    };
+    rebase(events_frontend_.get(), camera::kEventCamera);
+    rebase(frames_frontend_.get(), camera::kStandardCamera);
+    provisional_frames_.clear();
+    landmarks_ = init_.landmarks();
+    keyframe_px_.clear();
+    recent_.clear();
+    hold_position_.reset();
+    released_.reset();
+    health_.restart();
+    adopted_ = b.index;
+  }
+
+  std::vector<DynamicInitializer::Bearing> provisionalBearings(const Bundle& b) {
+    if (!provisional_) {
+      provisional_.emplace();
+      restartFrontends();
+    } else if (b.imu.size() >= 2) {
+      const SO3 dR = imu::Preintegration(rig_.imu, {}, b.imu).deltaR();
+      provisional_->T_W_B = SE3(provisional_->T_W_B.so3() * dR, Eigen::Vector3d::Zero());
+    }
+    provisional_->t = b.t;
+    provisional_frames_[b.t] = b.index;
+    while (provisional_frames_.size() > 100) provisional_frames_.erase(provisional_frames_.begin());
+    Work w;
+    w.index = b.index;
+    w.t = b.t;
+    w.predicted = *provisional_;
+    state_ = provisional_;  // track() renders the event frame from the state
+    track(b, w);
+    state_.reset();
+    std::vector<DynamicInitializer::Bearing> bearings;
+    const auto collect = [&](const Frontend* f, std::size_t camera) {
+      if (!f) return;
+      for (const auto& t : f->tracks())
+        if (!t.history.empty() && t.history.back().frame == b.index)
+          bearings.push_back({t.id, f->camera().backProject(t.px.template cast<double>()).normalized(), camera});
+    };
+    collect(events_frontend_.get(), camera::kEventCamera);
+    // Rendered at a standstill, an event frame's corners sit where the translation put them
+    // about halfway through its window.
+    for (auto& x : bearings) x.lag = 0.5 * event_window_;
+    collect(frames_frontend_.get(), camera::kStandardCamera);
+    return bearings;
   }
 
   void predict(const Bundle& b, Work& w) {
@@ -420,6 +484,7 @@ class Estimator {
         }
         depth_.update(in_view_, cam.camera.width(), cam.camera.height());
         renderer_.renderFast(events, motion, depth_.inverseDepth(), event_frame_);
+        event_window_ = nsToSeconds(b.t - events.front().t);
         events::toImage8(event_frame_, event_image_, p_.event_frame_white);
         ++stats_.event_frames;
         w.times.event_frame = since(t0);
@@ -428,7 +493,6 @@ class Estimator {
         health_.observeTracks(SensorHealth::kEvents, *events_frontend_, w.index, T_W_C);
         w.times.events_frontend = since(t0);
       }
-      w.tracks_events = events_frontend_->tracks().size();
       event_rate_ = gate_.rate(events_, b.t);
       w.motion.still = event_rate_ < gate_.params().min_rate;
     }
@@ -444,8 +508,15 @@ class Estimator {
         }
         w.times.frames_frontend = since(t0);
       }
-      w.tracks_frames = frames_frontend_->tracks().size();
     }
+    judgeTracks(w);
+  }
+
+  // After the frontends: the main sensor, the weights, the hover test, the keyframe, and
+  // the persistent tracks for the backend.
+  void judgeTracks(Work& w) {
+    if (events_frontend_) w.tracks_events = events_frontend_->tracks().size();
+    if (frames_frontend_) w.tracks_frames = frames_frontend_->tracks().size();
     main_ = health_.chooseMain(C::use_events, C::use_frames);
     for (int s = 0; s < 2; ++s) {
       w.sensors[static_cast<std::size_t>(s)] = health_.sensor(s);
@@ -692,7 +763,7 @@ class Estimator {
 
   camera::Rig rig_;
   ParamsType p_;
-  imu::StaticInitializer init_;
+  typename C::Initializer init_;
   typename C::Window window_;
   typename C::Depth depth_;
   events::EventFrameRenderer renderer_;
@@ -703,6 +774,10 @@ class Estimator {
   std::unique_ptr<Backend> backend_;
   std::optional<imu::NavState> state_;  // the latest estimate
   imu::NavState handed_;                // the prediction of the frame last given to the backend
+  double event_window_ = 0;  // s, the last event frame's window
+  std::optional<imu::NavState> provisional_;  // before initialisation: the gyroscope's rotation, position zero
+  std::map<Timestamp, std::size_t> provisional_frames_;  // frame time → bundle index, before initialisation
+  std::optional<std::size_t> adopted_;  // the bundle whose tracks the initialisation handed over
   bool fresh_ = false;                  // state_ comes from initialisation: no IMU link yet
   bool in_gap_ = false;                 // in an IMU gap: no estimate until it ends
   bool restart_pending_ = false;        // judged lost: the next frame starts a new window

@@ -79,7 +79,17 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("frontend.triangulation_max_angular_error", &p.frontend.triangulation.max_angular_error, "rad per ray");
   add("keyframes.min_tracked_fraction", &p.keyframes.min_tracked_fraction, "keyframe when fewer tracks survive");
   add("keyframes.min_median_parallax", &p.keyframes.min_median_parallax, "px, keyframe beyond this parallax");
-  add("init.window", &p.init.window, "s of still data for static initialisation");
+  add("init.window", &p.init.still.window, "s of still data for static initialisation");
+  add("init.dynamic.min_duration", &p.init.dynamic.min_duration, "s of tracks before the first in-motion attempt");
+  add("init.dynamic.max_duration", &p.init.dynamic.max_duration, "s of tracks kept for the in-motion initialisation");
+  add("init.dynamic.min_points", &p.init.dynamic.min_points, "points with parallax needed to initialise in motion");
+  add("init.dynamic.min_parallax", &p.init.dynamic.min_parallax, "rad between a point's first and last bearing, rotation removed");
+  add("init.dynamic.min_excitation", &p.init.dynamic.min_excitation, "m/s^2, RMS of the specific force about its mean (rotation removed)");
+  add("init.dynamic.max_gravity_error", &p.init.dynamic.max_gravity_error, "relative error of the solved |g| accepted");
+  add("init.dynamic.max_velocity_sigma", &p.init.dynamic.max_velocity_sigma, "m/s, the velocity's uncertainty accepted");
+  add("init.dynamic.bearing_sigma_events", &p.init.dynamic.bearing_sigma[0], "rad, an event-frame bearing's noise before initialisation");
+  add("init.dynamic.bearing_sigma_frames", &p.init.dynamic.bearing_sigma[1], "rad, a frame bearing's noise");
+  add("init.dynamic.max_rms_sigmas", &p.init.dynamic.max_rms_sigmas, "RMS bearing error of the solution accepted, in bearing sigmas");
   add("still.window", &p.still_events.window, "s, event-rate window of the no-motion detector");
   add("still.min_rate", &p.still_events.min_rate, "events/s; below it the sensor is still");
   add("hold.px", &p.hold_px, "px; a hover when the median track motion (rotation removed) over hold.frames frames is below; it ends when they moved this much since");

@@ -92,6 +92,22 @@ class Frontend {
     if (poses_.count(frame)) poses_[frame] = T_W_C;
   }
 
+  /// Moves the tracks into another world frame (after an initialisation found where the
+  /// frames were): the frames in `T_W_C` get those poses, every other frame's pose is
+  /// forgotten (tracks anchored there end), and the tracks in `p_W` become persistent
+  /// with those landmarks.
+  void rebase(const std::map<std::size_t, SE3>& T_W_C, const std::map<std::uint64_t, Eigen::Vector3d>& p_W) {
+    poses_ = T_W_C;
+    for (Track& t : tracks_) {
+      if (const auto it = p_W.find(t.id); it != p_W.end()) {
+        t.persistent = true;
+        t.p_W = it->second;
+      } else {
+        t.persistent = false;
+      }
+    }
+  }
+
   /// Refined landmark positions (from the backend), by track id; unknown ids are ignored.
   void setLandmarks(const std::map<std::uint64_t, Eigen::Vector3d>& p_W) {
     for (Track& t : tracks_) {

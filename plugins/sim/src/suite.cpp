@@ -101,6 +101,14 @@ std::vector<SuiteCase> hardSuite(double duration) {
     c.params.events.noise_rate = 1.0;
     out.push_back(c);
   }
+
+  // Starts in motion: the first 40 % dropped, at full hand-held speed.
+  seed = 70;
+  for (const char* scene : {"poster", "boxes", "shapes"}) {
+    SuiteCase c = make(std::string("moving-start-") + scene, "moving-start", scene, MotionKind::SixDof, seed++, T);
+    c.start = 0.4 * T;
+    out.push_back(c);
+  }
   return out;
 }
 

@@ -1,7 +1,7 @@
 #pragma once
 // The hard-conditions suite: simulated sequences in which each hard condition (HDR, the
 // lights going out, a hover that ends, a slow drift, fast motion with long exposures,
-// weak contrast and noisy events) appears in several forms, scenes and seeds, beside plain
+// weak contrast and noisy events, a start in motion) appears in several forms, scenes and seeds, beside plain
 // sequences. `efio_suite` runs it in all three modes; tests run a slice of it.
 #include <string>
 #include <vector>
@@ -23,6 +23,9 @@ struct SuiteCase {
   SuiteMetric metric = SuiteMetric::PercentOfDistance;
   SimParams params;
   double move_start = 0;  ///< s, AfterMove: the errors counted from here
+  /// s; the data before it is dropped: the run starts in motion (and must initialise
+  /// within a second of data)
+  double start = 0;
   /// Judged only against the better single sensor: the condition leaves the metric scale
   /// unobservable (a slow steady drift out of a hover accelerates below the accelerometer
   /// bias), so no sensor combination can meet an absolute bound.

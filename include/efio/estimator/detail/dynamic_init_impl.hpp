@@ -1,5 +1,6 @@
-#include "efio/estimator/dynamic_init.hpp"
-
+#pragma once
+// The dynamic initialisation's solve (included by dynamic_init.hpp: header-only like the
+// rest of the estimator, so a custom Config links efio::core alone).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -19,14 +20,14 @@
 
 namespace efio::estimator {
 
-namespace {
+namespace detail {
 
 using Matrix36d = Eigen::Matrix<double, 3, 6>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
 // Two unit vectors orthogonal to b (and to each other), as the rows of a 2×3 matrix.
-Eigen::Matrix<double, 2, 3> orthogonalBasis(const Eigen::Vector3d& b) {
+inline Eigen::Matrix<double, 2, 3> orthogonalBasis(const Eigen::Vector3d& b) {
   const Eigen::Vector3d a = std::abs(b.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
   const Eigen::Vector3d u1 = b.cross(a).normalized();
   const Eigen::Vector3d u2 = b.cross(u1);
@@ -39,7 +40,6 @@ Eigen::Matrix<double, 2, 3> orthogonalBasis(const Eigen::Vector3d& b) {
 // A bearing's angular error, from the point, the first frame's velocity and gravity (the
 // camera centre c = A y + o), in units of its noise σ: the linear solve's refinement.
 struct BearingError {
-  Eigen::Vector3d b;
   Eigen::Matrix<double, 2, 3> U;  // ⊥ b
   Eigen::Matrix<double, 3, 6> A;
   Eigen::Vector3d o;
@@ -57,26 +57,30 @@ struct BearingError {
   }
 };
 
-std::string format(const char* fmt, double a, double b = 0) {
+// The linear solve only starts the refinement: a gravity this far off means it is no start.
+inline constexpr double kLinearGravityError = 0.15;
+
+inline std::string format(const char* fmt, double a, double b = 0) {
   char buf[200];
   std::snprintf(buf, sizeof buf, fmt, a, b);
   return buf;
 }
 
-}  // namespace
+}  // namespace detail
 
-DynamicInitializer::DynamicInitializer(const camera::ImuNoise& noise, const SE3& T_B_C, DynamicInitParams params, imu::Bias bias)
+inline DynamicInitializer::DynamicInitializer(const camera::ImuNoise& noise, std::array<SE3, 2> T_B_C, DynamicInitParams params, imu::Bias bias)
     : noise_(noise), T_B_C_(T_B_C), p_(params), bias_(bias) {}
 
-void DynamicInitializer::reset() {
+inline void DynamicInitializer::reset() {
   frames_.clear();
   imu_.clear();
   landmarks_.clear();
+  poses_.clear();
   status_ = Status::Collecting;
   reason_ = "collecting tracks for the dynamic initialisation";
 }
 
-DynamicInitializer::Status DynamicInitializer::addFrame(Timestamp t, std::span<const ImuSample> imu, std::vector<Bearing> bearings) {
+inline DynamicInitializer::Status DynamicInitializer::addFrame(Timestamp t, std::span<const ImuSample> imu, std::vector<Bearing> bearings) {
   if (status_ == Status::Initialized) return status_;
   for (const auto& s : imu)
     if (imu_.empty() || s.t > imu_.back().t) imu_.push_back(s);
@@ -88,14 +92,14 @@ DynamicInitializer::Status DynamicInitializer::addFrame(Timestamp t, std::span<c
   const double span = nsToSeconds(t - frames_.front().t);
   if (span < p_.min_duration) {
     status_ = Status::Collecting;
-    reason_ = format("collecting tracks for the dynamic initialisation (%.2f of %.2f s)", span, p_.min_duration);
+    reason_ = detail::format("collecting tracks for the dynamic initialisation (%.2f of %.2f s)", span, p_.min_duration);
     return status_;
   }
   status_ = solve() ? Status::Initialized : Status::Waiting;
   return status_;
 }
 
-std::vector<DynamicInitializer::Delta> DynamicInitializer::integrate() const {
+inline std::vector<DynamicInitializer::Delta> DynamicInitializer::integrate() const {
   std::vector<Delta> deltas;
   imu::Preintegration pi(noise_, bias_);
   std::size_t i = 0;
@@ -109,38 +113,48 @@ std::vector<DynamicInitializer::Delta> DynamicInitializer::integrate() const {
   return deltas;
 }
 
-bool DynamicInitializer::solve() {
+inline bool DynamicInitializer::solve() {
   const std::vector<Delta> d = integrate();
   const std::size_t K = frames_.size();
-  const Eigen::Matrix3d R_BC = T_B_C_.so3().matrix();
-  const Eigen::Vector3d t_BC = T_B_C_.translation();
-  // Per frame: the camera's rotation in W0 (the first body frame), and the camera centre
-  // c_k = A_k y + o_k with y = (v0, g): the IMU's positions, up to v0 and g.
-  std::vector<Eigen::Matrix3d> R_W0_C(K);
-  std::vector<Matrix36d> A(K);
-  std::vector<Eigen::Vector3d> o(K);
-  for (std::size_t k = 0; k < K; ++k) {
-    const Eigen::Matrix3d R = d[k].R.matrix();
-    R_W0_C[k] = R * R_BC;
-    A[k] << d[k].dt * Eigen::Matrix3d::Identity(), 0.5 * d[k].dt * d[k].dt * Eigen::Matrix3d::Identity();
-    o[k] = d[k].p + R * t_BC;
-  }
-  // Each point's views: (frame, bearing in W0).
-  std::map<std::uint64_t, std::vector<std::pair<std::size_t, Eigen::Vector3d>>> views;
+  // Per frame: the body's camera centre is c = A_k y + o_k with y = (v0, g) (the IMU's
+  // positions, up to the first frame's velocity and gravity, in W0: the first body frame).
+  std::vector<detail::Matrix36d> A(K);
   for (std::size_t k = 0; k < K; ++k)
-    for (const auto& b : frames_[k].bearings) views[b.id].emplace_back(k, R_W0_C[k] * b.f.normalized());
+    A[k] << d[k].dt * Eigen::Matrix3d::Identity(), 0.5 * d[k].dt * d[k].dt * Eigen::Matrix3d::Identity();
+  // Each point's views: the frame, the bearing in W0, its camera centre c = A y + o (at
+  // the bearing's lag before the frame: c − lag·ċ, with ċ = v0 + g T + Δv), its weight.
+  struct View {
+    std::size_t k;
+    Eigen::Vector3d b, o;
+    detail::Matrix36d A;
+    double inv_sigma;
+  };
+  std::map<std::uint64_t, std::vector<View>> views;
+  for (std::size_t k = 0; k < K; ++k)
+    for (const auto& b : frames_[k].bearings) {
+      const SE3& T_B_C = T_B_C_.at(b.camera);
+      View v{k, d[k].R * (T_B_C.so3() * b.f.normalized()), d[k].p + d[k].R * T_B_C.translation(), A[k],
+             1.0 / p_.bearing_sigma.at(b.camera)};
+      if (b.lag != 0) {
+        v.A.leftCols<3>() -= b.lag * Eigen::Matrix3d::Identity();
+        v.A.rightCols<3>() -= b.lag * d[k].dt * Eigen::Matrix3d::Identity();
+        v.o -= b.lag * d[k].v;
+      }
+      views[b.id].push_back(v);
+    }
   std::vector<std::uint64_t> points;
   for (const auto& [id, v] : views) {
     if (v.size() < p_.min_views) continue;
-    const double parallax = std::acos(std::clamp(v.front().second.dot(v.back().second), -1.0, 1.0));
+    const double parallax = std::acos(std::clamp(v.front().b.dot(v.back().b), -1.0, 1.0));
     if (parallax >= p_.min_parallax) points.push_back(id);
   }
   if (points.size() < p_.min_points) {
-    reason_ = format("waiting for parallax: %.0f tracked points moved %.1f deg or more, ", static_cast<double>(points.size()),
+    reason_ = detail::format("waiting for parallax: %.0f tracked points moved %.1f deg or more, ", static_cast<double>(points.size()),
                      p_.min_parallax * 180.0 / M_PI) +
               std::to_string(p_.min_points) + " are needed";
     return false;
   }
+  double excitation = 0;
   // Excitation: without acceleration (rotation removed, the specific force is constant)
   // the scale is free, and so is the velocity.
   {
@@ -155,9 +169,9 @@ bool DynamicInitializer::solve() {
     mean /= static_cast<double>(std::max<std::size_t>(1, f.size()));
     double var = 0;
     for (const auto& x : f) var += (x - mean).squaredNorm();
-    const double excitation = std::sqrt(var / static_cast<double>(std::max<std::size_t>(1, f.size())));
+    excitation = std::sqrt(var / static_cast<double>(std::max<std::size_t>(1, f.size())));
     if (excitation < p_.min_excitation) {
-      reason_ = format("waiting for acceleration: the specific force varies by %.2f m/s^2 (rotation removed), %.2f are needed",
+      reason_ = detail::format("waiting for acceleration: the specific force varies by %.2f m/s^2 (rotation removed), %.2f are needed",
                        excitation, p_.min_excitation);
       return false;
     }
@@ -165,8 +179,8 @@ bool DynamicInitializer::solve() {
 
   // The linear system in (X_j, y), X_j eliminated; `depth` weights each view by its
   // inverse distance (so rows are angles), from the previous pass.
-  Matrix6d S;
-  Vector6d s;
+  detail::Matrix6d S;
+  detail::Vector6d s;
   struct PointSystem {
     Eigen::Matrix3d H;
     Eigen::Matrix<double, 3, 6> Hy;
@@ -174,22 +188,22 @@ bool DynamicInitializer::solve() {
   };
   std::map<std::uint64_t, PointSystem> systems;
   std::map<std::uint64_t, Eigen::Vector3d> X;
-  Vector6d y = Vector6d::Zero();
-  const auto centre = [&](std::size_t k, const Vector6d& yy) -> Eigen::Vector3d { return A[k] * yy + o[k]; };
+  detail::Vector6d y = detail::Vector6d::Zero();
+  const auto centre = [&](const View& v, const detail::Vector6d& yy) -> Eigen::Vector3d { return v.A * yy + v.o; };
   const auto build = [&](bool weighted) {
     S.setZero();
     s.setZero();
     systems.clear();
     for (const std::uint64_t id : points) {
       PointSystem ps{Eigen::Matrix3d::Zero(), Eigen::Matrix<double, 3, 6>::Zero(), Eigen::Vector3d::Zero()};
-      Matrix6d Syy = Matrix6d::Zero();
-      Vector6d sy = Vector6d::Zero();
-      for (const auto& [k, b] : views[id]) {
-        double w = 1.0;
-        if (weighted) w = 1.0 / std::max(0.05, (X[id] - centre(k, y)).norm());
-        const Eigen::Matrix<double, 2, 3> JX = w * orthogonalBasis(b);
-        const Eigen::Matrix<double, 2, 6> Jy = -JX * A[k];
-        const Eigen::Vector2d r = JX * o[k];
+      detail::Matrix6d Syy = detail::Matrix6d::Zero();
+      detail::Vector6d sy = detail::Vector6d::Zero();
+      for (const View& v : views[id]) {
+        double w = v.inv_sigma;  // rows in σ (weighted: of the angle; else metres)
+        if (weighted) w /= std::max(0.05, (X[id] - centre(v, y)).norm());
+        const Eigen::Matrix<double, 2, 3> JX = w * detail::orthogonalBasis(v.b);
+        const Eigen::Matrix<double, 2, 6> Jy = -JX * v.A;
+        const Eigen::Vector2d r = JX * v.o;
         ps.H += JX.transpose() * JX;
         ps.Hy += JX.transpose() * Jy;
         ps.b += JX.transpose() * r;
@@ -202,16 +216,16 @@ bool DynamicInitializer::solve() {
       systems[id] = ps;
     }
   };
-  const auto triangulate = [&](const Vector6d& yy) {
+  const auto triangulate = [&](const detail::Vector6d& yy) {
     for (const auto& [id, ps] : systems) X[id] = ps.H.ldlt().solve(ps.b - ps.Hy * yy);
   };
   const auto bearingErrors = [&](std::uint64_t id, double& rms, bool& in_front) {
     double sum = 0;
     in_front = true;
-    for (const auto& [k, b] : views[id]) {
-      const Eigen::Vector3d ray = X[id] - centre(k, y);
-      in_front = in_front && ray.dot(b) > 0;
-      sum += std::pow(std::atan2(ray.cross(b).norm(), ray.dot(b)), 2);
+    for (const View& v : views[id]) {
+      const Eigen::Vector3d ray = X[id] - centre(v, y);
+      in_front = in_front && ray.dot(v.b) > 0;
+      sum += std::pow(v.inv_sigma * std::atan2(ray.cross(v.b).norm(), ray.dot(v.b)), 2);
     }
     rms = std::sqrt(sum / static_cast<double>(views[id].size()));
   };
@@ -226,10 +240,10 @@ bool DynamicInitializer::solve() {
       double rms;
       bool in_front;
       bearingErrors(id, rms, in_front);
-      if (in_front && rms < 3 * p_.max_rms_error) kept.push_back(id);
+      if (in_front && rms < 3 * p_.max_rms_sigmas) kept.push_back(id);
     }
     if (kept.size() < p_.min_points) {
-      reason_ = format("waiting: only %.0f of %.0f points agree with the IMU's motion", static_cast<double>(kept.size()),
+      reason_ = detail::format("waiting: only %.0f of %.0f points agree with the IMU's motion", static_cast<double>(kept.size()),
                        static_cast<double>(points.size()));
       return false;
     }
@@ -242,35 +256,33 @@ bool DynamicInitializer::solve() {
   }
 
   const Eigen::Vector3d g = y.tail<3>();
-  if (std::abs(g.norm() - p_.gravity) > p_.max_gravity_error * p_.gravity) {
-    reason_ = format("waiting: gravity solves to %.2f m/s^2, not %.2f (too little parallax or acceleration)", g.norm(), p_.gravity);
+  if (std::abs(g.norm() - p_.gravity) > detail::kLinearGravityError * p_.gravity) {
+    reason_ = detail::format("waiting: gravity solves to %.2f m/s^2, not %.2f (too little parallax or acceleration)", g.norm(), p_.gravity);
     return false;
   }
   // The velocity's uncertainty from the bearings' noise: with too little acceleration the
   // scale, and so the velocity, is free.
-  const Matrix6d cov = S.inverse() * (p_.bearing_sigma * p_.bearing_sigma);
+  const detail::Matrix6d cov = S.inverse();  // the rows are in units of their σ
   const double sigma_v = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov.topLeftCorner<3, 3>()).eigenvalues().maxCoeff()));
   if (!std::isfinite(sigma_v) || sigma_v > p_.max_velocity_sigma) {
-    reason_ = format("waiting: the velocity is not observable yet (sigma %.3f m/s > %.3f): too little acceleration", sigma_v,
+    reason_ = detail::format("waiting: the velocity is not observable yet (sigma %.3f m/s > %.3f): too little acceleration", sigma_v,
                      p_.max_velocity_sigma);
     return false;
   }
-  // Gravity at its known magnitude, the velocity given it; then the angular errors of
-  // every bearing minimised over the points, the velocity and gravity's direction (the
-  // linear solve weighs bearings by a distance known only from its previous pass, and
-  // takes the noisy bearings as exact in its equations).
-  Eigen::Vector3d v0, gW0 = g.normalized() * p_.gravity;
-  v0 = S.topLeftCorner<3, 3>().ldlt().solve(s.head<3>() - S.topRightCorner<3, 3>() * gW0);
-  y << v0, gW0;
-  triangulate(y);
-  {
+  // The angular errors of every bearing minimised over the points, the velocity and
+  // gravity (the linear solve weighs bearings by a distance known only from its previous
+  // pass, and takes the noisy bearings as exact in its equations): first with gravity
+  // free, whose magnitude must then come out right (a wrong scale shows there), then on
+  // the sphere of its known magnitude.
+  Eigen::Vector3d v0 = y.head<3>(), gW0 = g;
+  const auto refine = [&](bool on_sphere) {
     ceres::Problem problem;
     for (const std::uint64_t id : points)
-      for (const auto& [k, b] : views[id])
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<BearingError, 2, 3, 3, 3>(
-                                     new BearingError{b, orthogonalBasis(b), A[k], o[k], 1.0 / p_.bearing_sigma}),
+      for (const View& v : views[id])
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<detail::BearingError, 2, 3, 3, 3>(
+                                     new detail::BearingError{detail::orthogonalBasis(v.b), v.A, v.o, v.inv_sigma}),
                                  new ceres::HuberLoss(3.0), X[id].data(), v0.data(), gW0.data());
-    problem.SetManifold(gW0.data(), new ceres::SphereManifold<3>());
+    if (on_sphere) problem.SetManifold(gW0.data(), new ceres::SphereManifold<3>());
     ceres::Solver::Options options;
     options.max_num_iterations = 10;
     options.linear_solver_type = ceres::DENSE_SCHUR;
@@ -278,7 +290,15 @@ bool DynamicInitializer::solve() {
     ceres::Solver::Summary summary;
     ceres::Solve(options, &problem, &summary);
     y << v0, gW0;
+  };
+  refine(false);
+  const double g_refined = gW0.norm();
+  if (!std::isfinite(g_refined) || std::abs(g_refined - p_.gravity) > p_.max_gravity_error * p_.gravity) {
+    reason_ = detail::format("waiting: gravity refines to %.2f m/s^2, not %.2f (too little parallax or acceleration)", g_refined, p_.gravity);
+    return false;
   }
+  gW0 *= p_.gravity / g_refined;
+  refine(true);
   double sum = 0;
   std::size_t behind = 0;
   for (const std::uint64_t id : points) {
@@ -289,8 +309,8 @@ bool DynamicInitializer::solve() {
     behind += !in_front;
   }
   const double rms = std::sqrt(sum / static_cast<double>(points.size()));
-  if (rms > p_.max_rms_error || behind * 10 > points.size()) {
-    reason_ = format("waiting: the solution does not explain the tracks (RMS %.4f rad, %.0f points behind the camera)", rms,
+  if (rms > p_.max_rms_sigmas || behind * 10 > points.size()) {
+    reason_ = detail::format("waiting: the solution does not explain the tracks (RMS %.2f sigma, %.0f points behind the camera)", rms,
                      static_cast<double>(behind));
     return false;
   }
@@ -304,8 +324,13 @@ bool DynamicInitializer::solve() {
   state_.bias = bias_;
   landmarks_.clear();
   for (const std::uint64_t id : points) landmarks_[id] = R_W_W0 * X[id];
-  reason_ = format("initialised in motion from %.2f s of tracks", last.dt) +
-            format(" (%.0f points, speed %.2f m/s)", static_cast<double>(points.size()), state_.v_W.norm());
+  poses_.clear();
+  for (std::size_t k = 0; k < K; ++k)
+    poses_[frames_[k].t] = SE3(R_W_W0 * d[k].R, R_W_W0 * (v0 * d[k].dt + 0.5 * gW0 * d[k].dt * d[k].dt + d[k].p));
+  reason_ = detail::format("initialised in motion from %.2f s of tracks", last.dt) +
+            detail::format(" (%.0f points, speed %.2f m/s,", static_cast<double>(points.size()), state_.v_W.norm()) +
+            detail::format(" |g| %.2f m/s^2 before it was fixed, velocity sigma %.3f m/s,", g_refined, sigma_v) +
+            detail::format(" RMS %.2f sigma, excitation %.2f m/s^2)", rms, excitation);
   return true;
 }
 

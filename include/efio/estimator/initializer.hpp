@@ -1,0 +1,137 @@
+#pragma once
+// Initialisation as a policy of the Config: how the estimator gets its first state (and
+// its state after a restart). Three ship:
+//   StaticInit           waits for a still second (the paper's: roll, pitch, gyro bias);
+//   DynamicInit          initialises in motion from ~0.5 s of tracks (DynamicInitializer);
+//   StaticOrDynamicInit  the default: whichever succeeds first, the still start preferred
+//                        while the IMU says the sensor is still.
+// Before it succeeds, an initialiser that `needs_tracks` gets the bearings of the tracks
+// that the frontends follow at rotation-only poses (the gyroscope's; position zero). One
+// that also has `landmarks()` and `poses()` (by frame time) hands the tracks it solved to
+// the estimator, which keeps them instead of starting the frontends over.
+#include <concepts>
+#include <map>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "efio/camera/rig.hpp"
+#include "efio/estimator/dynamic_init.hpp"
+#include "efio/imu/static_init.hpp"
+
+namespace efio::estimator {
+
+enum class InitStatus { Waiting, Initialized };
+
+/// What an initialiser is fed per frame.
+struct InitFrame {
+  Timestamp t = 0;
+  std::span<const ImuSample> imu;                   ///< since the previous frame
+  std::vector<DynamicInitializer::Bearing> bearings;  ///< when the initialiser needs tracks
+};
+
+struct InitParams {
+  imu::StaticInitParams still{};
+  DynamicInitParams dynamic{};
+};
+
+template <class I>
+concept Initializer = std::constructible_from<I, const camera::Rig&, const InitParams&> &&
+                      requires(I i, const I ci, const InitFrame& f) {
+                        { I::needs_tracks } -> std::convertible_to<bool>;
+                        { i.add(f) } -> std::same_as<InitStatus>;
+                        { ci.state() } -> std::convertible_to<imu::NavState>;  ///< at f.t of the last add
+                        { ci.reason() } -> std::convertible_to<std::string>;
+                        i.reset();
+                      };
+
+/// The paper's static initialisation; a still interval that ends too soon starts it over.
+class StaticInit {
+ public:
+  static constexpr bool needs_tracks = false;
+  StaticInit(const camera::Rig& rig, const InitParams& p) : noise_(rig.imu), p_(p.still), init_(noise_, p_) {}
+  InitStatus add(const InitFrame& f) {
+    const auto status = init_.add(f.imu);
+    reason_ = init_.reason();
+    if (status == imu::StaticInitializer::Status::Initialized) {
+      state_ = init_.state();
+      state_.t = f.t;  // still: the state holds up to the frame's time
+      return InitStatus::Initialized;
+    }
+    if (status == imu::StaticInitializer::Status::Moving || status == imu::StaticInitializer::Status::StaticIntervalTooShort)
+      init_ = imu::StaticInitializer(noise_, p_);  // wait for the next still interval
+    return InitStatus::Waiting;
+  }
+  const imu::NavState& state() const { return state_; }
+  const std::string& reason() const { return reason_; }
+  void reset() { init_ = imu::StaticInitializer(noise_, p_); }
+
+ private:
+  camera::ImuNoise noise_;
+  imu::StaticInitParams p_;
+  imu::StaticInitializer init_;
+  imu::NavState state_;
+  std::string reason_ = "collecting still data";
+};
+
+/// In motion, from the tracks and the IMU.
+class DynamicInit {
+ public:
+  static constexpr bool needs_tracks = true;
+  DynamicInit(const camera::Rig& rig, const InitParams& p)
+      : init_(rig.imu, {rig.camera(camera::kEventCamera).T_B_C, rig.camera(camera::kStandardCamera).T_B_C}, p.dynamic) {}
+  InitStatus add(const InitFrame& f) {
+    return init_.addFrame(f.t, f.imu, f.bearings) == DynamicInitializer::Status::Initialized ? InitStatus::Initialized
+                                                                                            : InitStatus::Waiting;
+  }
+  const imu::NavState& state() const { return init_.state(); }
+  const std::string& reason() const { return init_.reason(); }
+  const std::map<std::uint64_t, Eigen::Vector3d>& landmarks() const { return init_.landmarks(); }
+  const std::map<Timestamp, SE3>& poses() const { return init_.poses(); }
+  void reset() { init_.reset(); }
+
+ private:
+  DynamicInitializer init_;
+};
+
+/// Both: a still start initialises statically (it measures the gyro bias), a moving one
+/// dynamically.
+class StaticOrDynamicInit {
+ public:
+  static constexpr bool needs_tracks = true;
+  StaticOrDynamicInit(const camera::Rig& rig, const InitParams& p) : still_(rig, p), moving_(rig, p) {}
+  InitStatus add(const InitFrame& f) {
+    if (still_.add(f) == InitStatus::Initialized) {
+      state_ = still_.state();
+      reason_ = still_.reason();
+      moving_.reset();  // its landmarks and poses are not the state's
+      return InitStatus::Initialized;
+    }
+    if (moving_.add(f) == InitStatus::Initialized) {
+      state_ = moving_.state();
+      reason_ = moving_.reason();
+      return InitStatus::Initialized;
+    }
+    reason_ = "static: " + still_.reason() + "; dynamic: " + moving_.reason();
+    return InitStatus::Waiting;
+  }
+  const imu::NavState& state() const { return state_; }
+  const std::string& reason() const { return reason_; }
+  /// Empty after a static initialisation.
+  const std::map<std::uint64_t, Eigen::Vector3d>& landmarks() const { return moving_.landmarks(); }
+  const std::map<Timestamp, SE3>& poses() const { return moving_.poses(); }
+  void reset() {
+    still_.reset();
+    moving_.reset();
+  }
+
+ private:
+  StaticInit still_;
+  DynamicInit moving_;
+  imu::NavState state_;
+  std::string reason_;
+};
+
+static_assert(Initializer<StaticInit> && Initializer<DynamicInit> && Initializer<StaticOrDynamicInit>);
+
+}  // namespace efio::estimator
