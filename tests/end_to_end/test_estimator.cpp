@@ -9,23 +9,18 @@
 #include "efio/core/memory_source.hpp"
 #include "efio/eval/metrics.hpp"
 #include "efio/plugins/sim/simulator.hpp"
+#include "recorded.hpp"
 
 using namespace efio;
+using test::Recorded;
 
 namespace {
-
-struct Recorded {
-  SourceInfo info;
-  Batch all;
-  camera::Rig rig;
-};
 
 Recorded simulate(sim::MotionKind kind, double duration) {
   sim::SimParams p;
   p.trajectory.kind = kind;
   p.trajectory.duration = duration;
-  sim::SimSource s(p);
-  return Recorded{s.info(), readAll(s), p.rig};
+  return test::simulate(p);
 }
 
 const Recorded& sequence() {

@@ -13,26 +13,21 @@
 #include "efio/core/memory_source.hpp"
 #include "efio/eval/metrics.hpp"
 #include "efio/plugins/sim/simulator.hpp"
+#include "recorded.hpp"
 
 using namespace efio;
+using test::Recorded;
 
 namespace {
 
 constexpr Timestamp kSecond = 1'000'000'000;
-
-struct Recorded {
-  SourceInfo info;
-  Batch all;
-  camera::Rig rig;
-};
 
 const Recorded& clean() {
   static const Recorded r = [] {
     sim::SimParams p;
     p.trajectory.kind = sim::MotionKind::SixDof;
     p.trajectory.duration = 8.0;
-    sim::SimSource s(p);
-    return Recorded{s.info(), readAll(s), p.rig};
+    return test::simulate(p);
   }();
   return r;
 }

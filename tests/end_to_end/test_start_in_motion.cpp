@@ -11,21 +11,13 @@
 #include "efio/core/slice_source.hpp"
 #include "efio/eval/metrics.hpp"
 #include "efio/plugins/sim/suite.hpp"
+#include "recorded.hpp"
 
 using namespace efio;
+using test::Recorded;
+using test::simulate;
 
 namespace {
-
-struct Recorded {
-  SourceInfo info;
-  Batch all;
-  camera::Rig rig;
-};
-
-Recorded simulate(const sim::SimParams& p) {
-  sim::SimSource s(p);
-  return Recorded{s.info(), readAll(s), p.rig};
-}
 
 template <class C>
 estimator::RunResult runFrom(const Recorded& r, double start) {
