@@ -3,11 +3,14 @@
 // gone through the events + frames + IMU estimator; prints the resident set size at every
 // minute of data, the most landmarks the window held and the restarts. At each seam the
 // camera jumps back to where it started: by millimetres when hovering, by metres with
-// `--motion 6dof` (a kidnapped camera, which the estimator does not recover from).
+// `--motion 6dof` (a kidnapped camera: it is judged lost and re-initialised in a new
+// gauge; the end reports how long after each seam the new gauge began).
 //   efio_long_run [--minutes M] [--length S] [--motion hover|6dof|translation]
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <vector>
 #include <string>
 
 #include "efio/core/memory_source.hpp"
@@ -113,12 +116,14 @@ int main(int argc, char** argv) {
   std::optional<Timestamp> start;
   int next_minute = 1;
   std::size_t outputs = 0, max_landmarks = 0, reinit = 0;
+  std::vector<Timestamp> new_gauges;
   std::printf("%8s %10s %10s %14s %12s %8s\n", "minute", "RSS [MiB]", "peak [MiB]", "above start", "landmarks", "restarts");
   o.on_output = [&](const estimator::Output& x) {
     if (!start) start = x.t;
     ++outputs;
     max_landmarks = std::max(max_landmarks, x.landmarks_in_window);
     reinit += x.status == estimator::TrackingStatus::Reinitialized;
+    if (x.gauge > new_gauges.size()) new_gauges.push_back(x.t);
     if (nsToSeconds(x.t - *start) >= 60.0 * next_minute) {
       const Rss r = rss();
       std::printf("%8d %10.1f %10.1f %13.1f%% %12zu %8zu\n", next_minute, r.current_kb / 1024.0, r.peak_kb / 1024.0,
@@ -130,5 +135,23 @@ int main(int argc, char** argv) {
   const auto result = estimator::run<estimator::EventsFramesImu>(source, p.rig, params, o);
   std::printf("%zu outputs over %.1f min of data in %.1f s (%.1fx real time), %zu restarts\n", outputs,
               result.data_seconds / 60, result.wall_seconds, result.data_seconds / result.wall_seconds, result.stats.reinitializations);
+  // Each seam (a kidnap with --motion 6dof): the first new gauge after it, before the next.
+  const Duration span = all.imu.back().t - all.imu.front().t + milliseconds(1);
+  std::vector<double> delays;
+  std::size_t seams = 0;
+  for (int k = 1; k < loops; ++k) {
+    const Timestamp seam = all.imu.front().t + k * span;
+    ++seams;
+    for (const Timestamp g : new_gauges)
+      if (g >= seam && g < seam + span) {
+        delays.push_back(nsToSeconds(g - seam));
+        break;
+      }
+  }
+  std::sort(delays.begin(), delays.end());
+  std::printf("%zu seams: %zu followed by a new gauge (%zu new gauges in all)", seams, delays.size(), new_gauges.size());
+  if (!delays.empty())
+    std::printf(", %.2f s after the seam at the median, %.2f s at most", delays[delays.size() / 2], delays.back());
+  std::printf("\n");
   return 0;
 }

@@ -1,5 +1,7 @@
-// efio_eval GT EST [--align se3|sim3|posyaw|none] [--from S --to S]: evaluates any pair of
-// trajectory files (`t px py pz qx qy qz qw`) as efio_run does (docs/usage.md).
+// efio_eval GT EST [--align se3|sim3|posyaw|none] [--from S --to S] [--new-gauge T]...:
+// evaluates any pair of trajectory files (`t px py pz qx qy qz qw`) as efio_run does
+// (docs/usage.md); each --new-gauge (s, as metrics.json's new_gauges_s lists them) starts
+// a part aligned on its own.
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -26,12 +28,13 @@ int main(int argc, char** argv) {
         else throw efio::ConfigError("--align must be se3, sim3, posyaw or none, not '" + v + "'");
       } else if (a == "--from") p.align_from = std::stod(value());
       else if (a == "--to") p.align_to = std::stod(value());
+      else if (a == "--new-gauge") p.new_gauges.push_back(efio::secondsToNs(std::stod(value())));
       else if (gt.empty()) gt = a;
       else if (est.empty()) est = a;
       else throw efio::ConfigError("unexpected argument '" + a + "'");
     }
     if (est.empty()) {
-      std::cerr << "usage: efio_eval GROUNDTRUTH ESTIMATE [--align se3|sim3|posyaw|none] [--from S --to S]\n";
+      std::cerr << "usage: efio_eval GROUNDTRUTH ESTIMATE [--align se3|sim3|posyaw|none] [--from S --to S] [--new-gauge T]...\n";
       return 1;
     }
     const auto m = efio::eval::evaluate(efio::io::readTrajectory(gt), efio::io::readTrajectory(est), p);

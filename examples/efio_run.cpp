@@ -133,7 +133,7 @@ ModeReport runMode(Source& source, const camera::Rig& rig, const Options& o, dou
   progress.finish();
   if (!r.run.ground_truth.empty() && r.run.estimate.size() >= 2) {
     try {
-      r.metrics = eval::evaluate(r.run.ground_truth, r.run.estimate);
+      r.metrics = eval::evaluate(r.run.ground_truth, r.run.estimate, {.new_gauges = r.run.new_gauges});
     } catch (const Error& e) {
       std::cerr << "efio_run: mode " << C::name << ": no metrics: " << e.what() << '\n';
     }
@@ -196,7 +196,10 @@ void writeOutputs(const ModeReport& r, const fs::path& dir) {
       << ",\n  \"mean_position_error_m\": " << m.mean_position_error << ",\n  \"mean_position_error_percent\": "
       << m.mean_position_error_percent << ",\n  \"mean_yaw_error_deg_per_m\": " << m.mean_yaw_error_deg_per_m
       << ",\n  \"ate_rmse_m\": " << m.ate_rmse << ",\n  \"reinitializations\": " << run.stats.reinitializations
-      << ",\n  \"lost\": " << run.stats.lost << ",\n  \"relative_error_percent\": {";
+      << ",\n  \"lost\": " << run.stats.lost << ",\n  \"gauges\": " << m.transforms.size() << ",\n  \"new_gauges_s\": [";
+    for (std::size_t i = 0; i < run.new_gauges.size(); ++i)
+      j << (i ? ", " : "") << std::fixed << std::setprecision(9) << nsToSeconds(run.new_gauges[i]) << std::defaultfloat << std::setprecision(6);
+    j << "],\n  \"relative_error_percent\": {";
     for (std::size_t i = 0; i < m.relative.size(); ++i) {
       std::vector<double> v = m.relative[i].errors;
       std::sort(v.begin(), v.end());
@@ -209,11 +212,12 @@ void writeOutputs(const ModeReport& r, const fs::path& dir) {
   const eval::Association a = eval::associate(run.ground_truth, run.estimate);
   examples::Series gt{"ground truth", {}, {}, cv::Scalar(40, 40, 40)}, est{std::string("efio ") + r.mode, {}, {}, cv::Scalar(200, 90, 20)};
   for (std::size_t i = 0; i < a.t.size(); ++i) {
-    const Eigen::Vector3d e = m.transform.apply(a.est[i].translation());
+    const Eigen::Vector3d e = m.transforms[m.gauge[i]].apply(a.est[i].translation());
     gt.x.push_back(a.gt[i].translation().x()), gt.y.push_back(a.gt[i].translation().y());
     est.x.push_back(e.x()), est.y.push_back(e.y());
   }
-  examples::Plot top("top view (SE(3)-aligned on 3-8 s)", "x [m]", "y [m]", true);
+  examples::Plot top(m.transforms.size() > 1 ? "top view (SE(3)-aligned on 3-8 s, each gauge on its own)" : "top view (SE(3)-aligned on 3-8 s)",
+                     "x [m]", "y [m]", true);
   top.add(gt), top.add(est);
   top.save((dir / "trajectory_top.png").string());
   examples::Plot err("position error", "distance travelled [m]", "error [m]");

@@ -90,8 +90,8 @@ ModeResult runMode(const SourceInfo& info, const Batch& all, const sim::SuiteCas
     return m;
   }
   switch (c.metric) {
-    case sim::SuiteMetric::PercentOfDistance: m.value = eval::evaluate(r.ground_truth, r.estimate).mean_position_error_percent; break;
-    case sim::SuiteMetric::StillHover: m.value = eval::evaluate(r.ground_truth, r.estimate).ate_rmse; break;
+    case sim::SuiteMetric::PercentOfDistance: m.value = eval::evaluate(r.ground_truth, r.estimate, {.new_gauges = r.new_gauges}).mean_position_error_percent; break;
+    case sim::SuiteMetric::StillHover: m.value = eval::evaluate(r.ground_truth, r.estimate, {.new_gauges = r.new_gauges}).ate_rmse; break;
     case sim::SuiteMetric::AfterMove: m.value = worstAfter(r, c.move_start); break;
   }
   return m;

@@ -50,9 +50,9 @@ void survives(const estimator::RunResult& r, double last_gt_s) {
   CHECK(nsToSeconds(r.outputs.back().t) > last_gt_s - 0.2);  // estimates to the end
 }
 
-// An IMU gap ends the estimate; after it (and the gravity window) the estimate restarts,
-// once, and says so. What it is worth after the restart is reported, not bounded: a moving
-// re-initialisation is not solved (docs/reliability.md).
+// An IMU gap ends the estimate; when the IMU is back, the Initializer starts a new gauge
+// in motion: once, saying so, within 1 s of data after the gap, and as accurate as the rest
+// of the run (each gauge aligned on its own: nothing links it to the one before).
 void restartedOnce(const estimator::RunResult& r, double gap_end_s) {
   CHECK(r.stats.reinitializations == 1);
   std::size_t during = 0, flagged = 0;
@@ -62,8 +62,14 @@ void restartedOnce(const estimator::RunResult& r, double gap_end_s) {
   }
   CHECK(during == 0);  // no made-up estimates inside the gap
   CHECK(flagged == 1);
-  const auto m = eval::evaluate(r.ground_truth, r.estimate);
-  WARN("after the restart: mean position error " << m.mean_position_error_percent << " % of " << m.distance << " m");
+  REQUIRE(r.new_gauges.size() == 1);
+  CHECK(r.outputs.back().gauge == 1);
+  const double restart_after = nsToSeconds(r.new_gauges.front()) - gap_end_s;
+  const auto m = eval::evaluate(r.ground_truth, r.estimate, {.new_gauges = r.new_gauges});
+  INFO("new gauge after " << restart_after << " s of data; mean position error " << m.mean_position_error_percent << " % of "
+                          << m.distance << " m");
+  CHECK(restart_after < 1.0);
+  CHECK(m.mean_position_error_percent <= 0.5);
 }
 
 double meanErrorPercent(const estimator::RunResult& r) {
@@ -125,6 +131,38 @@ TEST_CASE("the estimator survives faults in its input", "[e2e][faults]") {
     CHECK(e < 1.0);
     const auto ei = runOn<estimator::EventsImu>(r);  // and without frames to fall back on
     survives(ei, end);
+  }
+
+  SECTION("a kidnap: the sequence again from its start, without a break in the IMU") {
+    // At the seam the camera is back where it began, still, metres and tens of degrees
+    // away; the IMU has no gap. It must start a new gauge within 1 s and never report
+    // tracking in the old one after the seam.
+    Recorded r = base;
+    const Timestamp first = base.all.imu.front().t, seam = base.all.imu.back().t + milliseconds(1);
+    const auto again = [&](auto& out, const auto& in) {
+      for (auto x : in)
+        if (x.t >= first) {
+          x.t += seam - first;
+          out.push_back(x);
+        }
+    };
+    again(r.all.events, base.all.events);
+    again(r.all.imu, base.all.imu);
+    again(r.all.frames, base.all.frames);
+    again(r.all.ground_truth, base.all.ground_truth);
+    const auto result = runOn<estimator::EventsFramesImu>(r);
+    survives(result, nsToSeconds(r.all.ground_truth.back().t));
+    REQUIRE(result.new_gauges.size() == 1);
+    const double after = nsToSeconds(result.new_gauges.front() - seam);
+    std::size_t old_gauge_after_seam = 0;
+    for (const auto& o : result.outputs) old_gauge_after_seam += o.gauge == 0 && o.t > seam;
+    const auto m = eval::evaluate(result.ground_truth, result.estimate, {.new_gauges = result.new_gauges});
+    INFO("new gauge " << after << " s after the seam; mean position error " << m.mean_position_error_percent << " % of "
+                      << m.distance << " m");
+    CHECK(after > 0);
+    CHECK(after < 1.0);
+    CHECK(old_gauge_after_seam == 0);
+    CHECK(m.mean_position_error_percent < 0.5);
   }
 
   SECTION("NaN and absurd IMU samples are rejected and counted, not integrated") {

@@ -162,3 +162,51 @@ TEST_CASE("an estimate without visual residuals for too long is blind", "[estima
   r.newest = {0, 0};  // nothing, but held by the still or hold prior: never blind
   for (int i = 0; i < 10; ++i) CHECK(health.afterOptimization(r, true) == Verdict::Healthy);
 }
+
+TEST_CASE("a new view: every sensor's tracks end at once, on consecutive fresh frames", "[estimator][health]") {
+  // Tracks 0..n-1 seen in `frame`; the first `continued` of them also in the frame before.
+  const auto tracks = [](std::size_t frame, int n, int continued) {
+    FakeFrontend f;
+    for (int i = 0; i < n; ++i) {
+      f.add(frame, Eigen::Vector2f(20.0f + 5.0f * static_cast<float>(i % 40), 20.0f + 10.0f * static_cast<float>(i / 40)), 0.0);
+      if (i < continued) f.list.back().history.insert(f.list.back().history.begin(), {frame - 1, f.list.back().px});
+    }
+    return f;
+  };
+  constexpr efio::Timestamp kFrame = 41'666'667;
+  // Frame 1 of each sensor, then frame 2 with `events` and `frames` of their 40 tracks
+  // continued; the event window of `span1` then `span2` s.
+  const auto judge = [&](int events, int frames, double span1 = 0.02, double span2 = 0.02, bool frames_at_1 = true) {
+    SensorHealth health;
+    health.beginFrame();
+    health.observeTracks(SensorHealth::kEvents, tracks(1, 40, 0), 1, efio::SE3(), span1, kFrame);
+    if (frames_at_1) health.observeTracks(SensorHealth::kFrames, tracks(1, 40, 0), 1, efio::SE3());
+    health.beginFrame();
+    health.observeTracks(SensorHealth::kEvents, tracks(2, 40, events), 2, efio::SE3(), span2, 2 * kFrame);
+    health.observeTracks(SensorHealth::kFrames, tracks(2, 40, frames), 2, efio::SE3());
+    CHECK(health.sensor(SensorHealth::kEvents).before == 40);
+    CHECK(health.sensor(SensorHealth::kEvents).continued == static_cast<std::size_t>(events));
+    return health.newView(true, true);
+  };
+  CHECK(judge(3, 3));         // 3 of 40 < 10 % on both
+  CHECK_FALSE(judge(4, 3));   // 10 % of the events went on
+  CHECK_FALSE(judge(3, 20));  // the frames went on: fast motion, a blurred event frame
+  // The event window grew by 0.02 s, 0.48 of the time since the frame before: it fell
+  // behind (a camera that stopped), so it shows the old view and the frames decide.
+  CHECK(judge(40, 3, 0.02, 0.04));
+  CHECK_FALSE(judge(40, 3, 0.02, 0.03));  // grew by 0.24 of it: the events still count
+  // The frames not tracked the frame before (black, then the lights come on and every
+  // event track ends in the flood of events): nothing confirms it.
+  CHECK_FALSE(judge(0, 0, 0.02, 0.02, false));
+  SensorHealth fresh;  // nothing before: no verdict
+  fresh.beginFrame();
+  fresh.observeTracks(SensorHealth::kFrames, tracks(2, 40, 0), 2, efio::SE3());
+  CHECK_FALSE(fresh.newView(false, true));
+  SensorHealth frames_only;  // a configuration without events: the frames judge alone
+  frames_only.beginFrame();
+  frames_only.observeTracks(SensorHealth::kFrames, tracks(1, 40, 0), 1, efio::SE3());
+  frames_only.beginFrame();
+  frames_only.observeTracks(SensorHealth::kFrames, tracks(2, 40, 2), 2, efio::SE3());
+  CHECK(frames_only.newView(false, true));
+  CHECK_FALSE(frames_only.newView(true, true));  // with events in the configuration, they must confirm
+}

@@ -102,3 +102,28 @@ TEST_CASE("too few estimated poses in the alignment span is a clear error", "[ev
   Trajectory est(gt.begin(), gt.begin() + 100);  // the first second only
   CHECK_THROWS_WITH(eval::evaluate(gt, est), "align: too few poses in the alignment span (0)");
 }
+
+TEST_CASE("each gauge of a re-initialised estimate is aligned on its own", "[eval]") {
+  const Trajectory gt = loop();
+  // Up to 6 s one rigid offset, from 6 s another (a re-initialisation's new gauge).
+  const Trajectory a = transformed(gt, 1.0, SE3(SO3::exp(Eigen::Vector3d(0.3, -0.2, 1.1)), Eigen::Vector3d(2, -1, 0.5)));
+  const Trajectory b = transformed(gt, 1.0, SE3(SO3::exp(Eigen::Vector3d(0, 0, -2.0)), Eigen::Vector3d(-4, 7, 1)));
+  Trajectory est;
+  for (std::size_t i = 0; i < gt.size(); ++i) est.push_back(gt[i].t < secondsToNs(6.0) ? a[i] : b[i]);
+  CHECK(eval::evaluate(gt, est).mean_position_error > 1.0);  // one alignment: metres off
+  eval::EvalParams p;
+  p.new_gauges = {secondsToNs(6.0)};
+  const auto m = eval::evaluate(gt, est, p);
+  CHECK(m.transforms.size() == 2);
+  CHECK(m.gauge.front() == 0);
+  CHECK(m.gauge.back() == 1);
+  CHECK(m.mean_position_error < 1e-9);  // 6-8 s of the span for the second: its own span
+  CHECK(m.mean_yaw_error_deg_per_m < 1e-7);
+  // A gauge after the alignment span is aligned on its first 5 s.
+  for (std::size_t i = 0; i < gt.size(); ++i) est[i] = gt[i].t < secondsToNs(8.5) ? a[i] : b[i];
+  p.new_gauges = {secondsToNs(8.5)};
+  CHECK(eval::evaluate(gt, est, p).mean_position_error < 1e-9);
+  // The relative errors do not span the re-initialisation: zero with a gauge jump.
+  for (const auto& r : eval::evaluate(gt, est, p).relative)
+    for (const double e : r.errors) CHECK(e < 1e-6);
+}

@@ -16,7 +16,7 @@ namespace efio::estimator {
 
 /// The CSV header, column names in order.
 inline const char* diagnosticsHeader() {
-  return "t,status,main,keyframe,still,hold,hover_px,landmarks,"
+  return "t,status,gauge,main,keyframe,still,hold,hover_px,landmarks,"
          "ev_tracks,ev_persistent,ev_agreeing,ev_prediction_px,ev_residuals,ev_outliers,ev_rms_px,ev_sigma_scale,"
          "fr_tracks,fr_persistent,fr_agreeing,fr_prediction_px,fr_residuals,fr_outliers,fr_rms_px,fr_sigma_scale,"
          "fr_usable,event_rate,imu_chi2";
@@ -32,7 +32,7 @@ inline void writeDiagnostics(const std::string& path, const std::vector<Output>&
   };
   for (const Output& o : outputs) {
     out << std::fixed << std::setprecision(6) << nsToSeconds(o.t) << std::defaultfloat << std::setprecision(4) << ','
-        << toString(o.status) << ',' << (o.main_sensor == SensorHealth::kEvents ? "events" : "frames") << ',' << o.keyframe << ','
+        << toString(o.status) << ',' << o.gauge << ',' << (o.main_sensor == SensorHealth::kEvents ? "events" : "frames") << ',' << o.keyframe << ','
         << o.still << ',' << o.hold << ',';
     number(o.hover_px < 1e8 ? o.hover_px : std::nan("")) << ',' << o.landmarks_in_window;
     for (const SensorState& s : o.sensors) {

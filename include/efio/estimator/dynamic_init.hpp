@@ -101,7 +101,9 @@ class DynamicInitializer {
     Eigen::Vector3d v, p;
     double dt;
   };
-  std::vector<Delta> integrate() const;
+  /// The preintegration from the first frame to each frame, and the excitation: the RMS
+  /// variation of the specific force with the rotation removed (m/s²).
+  std::vector<Delta> integrate(double& excitation) const;
   bool solve();
 
   camera::ImuNoise noise_;

@@ -19,6 +19,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -26,6 +27,7 @@
 #include "efio/backend/sliding_window.hpp"
 #include "efio/camera/rig.hpp"
 #include "efio/core/event_buffer.hpp"
+#include "efio/core/median.hpp"
 #include "efio/core/synchronizer.hpp"
 #include "efio/estimator/config.hpp"
 #include "efio/estimator/sensor_health.hpp"
@@ -75,10 +77,12 @@ struct Params {
   std::size_t hold_release_frames = 36;
   SensorHealthParams health{};  ///< usable area, agreement, weights, the lost verdict
   double max_speed = 30.0;       ///< m/s; beyond it the estimate is reset
-  /// An IMU gap longer than this (a dropout, or every stream pausing) stops the estimate
-  /// while it lasts; when the IMU is back the estimate restarts from the last one.
+  /// An IMU gap longer than this (a dropout, or every stream pausing) ends the estimate;
+  /// when the IMU is back the Initializer starts a new gauge (in motion if need be).
   Duration max_imu_gap = milliseconds(100);
-  Duration gap_restart_window = milliseconds(250);  ///< IMU after a gap that re-levels the restart
+  /// Judged lost again this soon after a restart from the last healthy estimate: that
+  /// restart did not hold (a kidnap, say), and the Initializer starts a new gauge.
+  Duration relost_window = milliseconds(2000);
   double max_gyro_bias = 0.5;    ///< rad/s
   double max_acc_bias = 2.0;     ///< m/s²
   bool backend_thread = false;
@@ -87,10 +91,13 @@ struct Params {
 
 enum class TrackingStatus {
   Tracking,       ///< the optimised estimate
-  Reinitialized,  ///< the estimate diverged (or an IMU gap ended) and was reset here
-  /// The estimate was judged lost here (the IMU and the tracks could not be reconciled): it
-  /// is restarted from the last healthy estimate carried forward by the IMU, which is the
-  /// pose reported for this frame.
+  /// The first estimate of a new gauge (Output::gauge): the Initializer started over after
+  /// an IMU gap, a diverged optimisation or a loss the last healthy estimate did not cure.
+  Reinitialized,
+  /// The estimate was judged lost here (the IMU and the tracks could not be reconciled, or
+  /// the optimisation diverged). The pose reported is the best guess: the last healthy
+  /// estimate carried forward by the IMU, which the estimate restarts from; when lost again
+  /// within relost_window (or diverged), the Initializer starts a new gauge instead.
   Lost,
   /// No sensor has constrained the estimate for longer than health.max_blind_frames (black
   /// or saturated frames, no events): the IMU alone carries it, and it drifts.
@@ -124,6 +131,10 @@ struct Output {
   std::size_t index = 0;  ///< the bundle's index
   Timestamp t = 0;
   TrackingStatus status = TrackingStatus::Tracking;
+  /// 0 from the first initialisation, +1 at each re-initialisation. A new gauge starts at
+  /// the last estimate's position and heading, but nothing links it to the old one: poses
+  /// of different gauges are not comparable (eval::EvalParams::new_gauges aligns each).
+  std::size_t gauge = 0;
   SE3 T_W_C;  ///< the standard camera, or the event camera without frames
   SE3 T_W_B;
   Eigen::Vector3d v_W = Eigen::Vector3d::Zero();
@@ -178,32 +189,39 @@ class Estimator {
     std::vector<Output> out;
     appendImu(b.imu);
     if constexpr (C::use_events) events_.push(b.events);
-    if (!state_) {
-      initialize(b);
-      if (!state_) return out;
-    }
-    if (imuHole(b) || (in_gap_ && b.t - gap_end_ < p_.gap_restart_window)) {
-      // Nothing to integrate across: no estimate until the IMU is back (and has measured
-      // gravity for gap_restart_window).
-      if (!in_gap_ || imuHole(b)) gap_end_ = b.t;
-      in_gap_ = true;
+    if (state_ && imuHole(b)) {
+      // Nothing to integrate across: the estimate ends here, and starts over when the IMU
+      // is back.
       if (job_.valid()) out.push_back(collect());
-      return out;
+      reinitialize_ = true;
+    }
+    if (reinitialize_) dropState();
+    if (!state_) {
+      if (imuHole(b)) gauge_ ? init_.restart() : init_.reset();  // the initialiser's IMU chain is broken too
+      else initialize(b);
+      if (!state_) return out;
     }
     Work w;
     w.index = b.index;
     w.t = b.t;
-    if (in_gap_) {
-      restartAfterGap(b);
-      w.restarted = true;
-      in_gap_ = false;
-    }
+    w.restarted = std::exchange(restarted_, false);
+    w.gauge = gauge_;
     predict(b, w);
     handed_ = w.predicted;
-    if (adopted_ == b.index) judgeTracks(w);  // the initialisation's tracks, already at this frame
-    else track(b, w);
+    if (adopted_ != b.index) track(b, w);  // (the initialisation's tracks are already at this frame)
+    judgeTracks(w);
     // The backend of the previous frame must be done before this one enters it.
     if (job_.valid()) out.push_back(collect());
+    if (!reinitialize_ && health_.newView(C::use_events, C::use_frames)) {
+      // Nothing the estimate knew is in view any more: start over from this frame.
+      ++stats_.lost;
+      reinitialize_ = true;
+    }
+    if (reinitialize_) {  // given up at this frame or the previous one: this one starts over
+      dropState();
+      initialize(b);
+      return out;
+    }
     if (restart_pending_ && p_.backend_thread) {
       // The previous frame was judged lost after this one was predicted from it: this one
       // starts the new window from the restart state instead, without its old tracks.
@@ -249,7 +267,8 @@ class Estimator {
     imu::NavState predicted;
     std::optional<imu::Preintegration> preintegration;
     bool reset = false;  // no IMU link to the previous frame: restart the window here
-    bool restarted = false;  // the first frame after an IMU gap
+    bool restarted = false;  // the first frame of a new gauge
+    std::size_t gauge = 0;
     bool keyframe = false;
     backend::MotionHint motion;
     std::vector<std::tuple<int, std::uint64_t, Eigen::Vector3d, std::vector<features::Observation>>> tracks;
@@ -268,6 +287,7 @@ class Estimator {
     std::map<std::uint64_t, Eigen::Vector3d> landmarks;
     imu::NavState state;
     bool diverged = false;  // the window restarted: the frontends' tracks belong to the old one
+    bool failed = false;    // the optimisation diverged: the estimate starts over
   };
 
   // Events kept: enough for any N-event window and the 20 ms of the no-motion detector
@@ -307,33 +327,44 @@ class Estimator {
     return false;
   }
 
-  // After an IMU gap the motion across it is unknown. The estimate restarts from the last
-  // one: the same position and velocity, the orientation tilted the least to agree with the
-  // accelerometer's gravity (the yaw kept). Tracks and landmarks belonged to the old pose.
-  void restartAfterGap(const Bundle& b) {
-    if (job_.valid()) job_.wait();
-    imu::NavState s = *state_;
-    // Gravity: the accelerometer since the gap's end, each sample rotated into the body at
-    // b.t by the gyroscope, averaged (the motion's accelerations partly average out).
-    const auto samples = imuBetween(gap_end_, b.t);
-    Eigen::Vector3d f = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d R_t_i = Eigen::Matrix3d::Identity();  // body at b.t from body at sample i
-    for (std::size_t i = samples.size(); i-- > 0;) {
-      f += R_t_i * (samples[i].acc - s.bias.acc);
-      if (i > 0)
-        R_t_i = R_t_i * SO3::exp(-(samples[i].gyro - s.bias.gyro) * nsToSeconds(samples[i].t - samples[i - 1].t)).matrix();
-    }
-    const Eigen::Vector3d up_measured = s.T_W_B.so3().matrix() * f.normalized();
-    const Eigen::Vector3d up = -p_.backend.gravity.normalized();
-    const Eigen::Quaterniond tilt = Eigen::Quaterniond::FromTwoVectors(up_measured, up);
-    s.T_W_B = SE3(SO3(tilt * s.T_W_B.quaternion()), s.T_W_B.translation());
-    s.t = b.t;
-    state_ = s;
-    fresh_ = true;
+  // The estimate is given up (an IMU gap, a diverged optimisation, a loss that the last
+  // healthy estimate did not cure): the Initializer starts over, in motion if need be, and
+  // its state begins a new gauge at the last estimate's position and heading.
+  void dropState() {
+    if (job_.valid()) job_.wait();  // its result was collected, or is given up with the state
+    if (state_ && sane(*state_)) anchor_ = *state_;  // the best guess of where it is
+    state_.reset();
+    backend_.reset();
     history_.clear();
+    healthy_.clear();
     landmarks_.clear();
+    init_.restart();
+    provisional_.reset();
+    provisional_frames_.clear();
+    adopted_.reset();
     restartFrontends();
+    fresh_ = false;
+    restart_pending_ = false;
+    reinitialize_ = false;
+    restarted_ = true;
+    last_lost_.reset();
+    ++gauge_;
     ++stats_.reinitializations;
+  }
+
+  // The rotation about gravity and the translation that put an initial state at the
+  // anchor's position and heading (the identity without an anchor).
+  SE3 gaugeFrom(const imu::NavState& initial) const {
+    if (!anchor_) return SE3();
+    const Eigen::Vector3d up = -p_.backend.gravity.normalized();
+    const auto heading = [&](const SO3& R) {  // the body's x axis (or y) in the horizontal plane
+      Eigen::Vector3d h = R * Eigen::Vector3d::UnitX();
+      if ((h - h.dot(up) * up).norm() < 0.1) h = R * Eigen::Vector3d::UnitY();
+      return Eigen::Vector3d(h - h.dot(up) * up).normalized();
+    };
+    const Eigen::Vector3d from = heading(initial.T_W_B.so3()), to = heading(anchor_->T_W_B.so3());
+    const SO3 R = SO3::exp(up * std::atan2(up.dot(from.cross(to)), from.dot(to)));
+    return SE3(R, anchor_->T_W_B.translation() - R * initial.T_W_B.translation());
   }
 
   // New frontends, and the per-track state that referred to the old ones' tracks.
@@ -352,10 +383,14 @@ class Estimator {
     InitFrame f{b.t, b.imu, {}};
     if constexpr (C::Initializer::needs_tracks) f.bearings = provisionalBearings(b);
     const InitStatus status = init_.add(f);
-    stats_.init_message = init_.reason();
+    if (!stats_.initialized_at) stats_.init_message = init_.reason();  // the first initialisation's
     if (status != InitStatus::Initialized) return;
-    state_ = init_.state();
-    stats_.initialized_at = b.t;
+    const imu::NavState initial = init_.state();
+    gauge_T_ = gaugeFrom(initial);
+    state_ = initial;
+    state_->T_W_B = gauge_T_ * initial.T_W_B;
+    state_->v_W = gauge_T_.so3() * initial.v_W;
+    if (!stats_.initialized_at) stats_.initialized_at = b.t;
     fresh_ = true;
     provisional_.reset();
     if constexpr (requires { init_.landmarks(); init_.poses(); }) {
@@ -375,13 +410,14 @@ class Estimator {
       std::map<std::size_t, SE3> T_W_C;
       for (const auto& [t, T_W_B] : init_.poses())
         if (const auto it = provisional_frames_.find(t); it != provisional_frames_.end())
-          T_W_C[it->second] = T_W_B * rig_.camera(camera).T_B_C;
-      f->rebase(T_W_C, init_.landmarks());
+          T_W_C[it->second] = gauge_T_ * T_W_B * rig_.camera(camera).T_B_C;
+      f->rebase(T_W_C, landmarks_);
     };
+    landmarks_.clear();
+    for (const auto& [id, p] : init_.landmarks()) landmarks_[id] = gauge_T_ * p;
     rebase(events_frontend_.get(), camera::kEventCamera);
     rebase(frames_frontend_.get(), camera::kStandardCamera);
     provisional_frames_.clear();
-    landmarks_ = init_.landmarks();
     keyframe_px_.clear();
     recent_.clear();
     hold_position_.reset();
@@ -406,7 +442,7 @@ class Estimator {
     w.t = b.t;
     w.predicted = *provisional_;
     state_ = provisional_;  // track() renders the event frame from the state
-    track(b, w);
+    track(b, w);  // the tracks only: no keyframe, hover test or backend before the first state
     state_.reset();
     std::vector<DynamicInitializer::Bearing> bearings;
     const auto collect = [&](const Frontend* f, std::size_t camera) {
@@ -490,7 +526,7 @@ class Estimator {
         w.times.event_frame = since(t0);
         t0 = Clock::now();
         events_frontend_->process(w.index, event_image_, T_W_C);
-        health_.observeTracks(SensorHealth::kEvents, *events_frontend_, w.index, T_W_C);
+        health_.observeTracks(SensorHealth::kEvents, *events_frontend_, w.index, T_W_C, event_window_, b.t);
         w.times.events_frontend = since(t0);
       }
       event_rate_ = gate_.rate(events_, b.t);
@@ -509,7 +545,6 @@ class Estimator {
         w.times.frames_frontend = since(t0);
       }
     }
-    judgeTracks(w);
   }
 
   // After the frontends: the main sensor, the weights, the hover test, the keyframe, and
@@ -595,8 +630,7 @@ class Estimator {
       if (px) d.push_back((*px - t.history.back().px.template cast<double>()).norm());
     }
     if (d.size() < 10) return 1e9;  // too few to tell
-    std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
-    return d[d.size() / 2];
+    return upperMedian(d);
   }
 
   bool selectKeyframe(const Frontend& f) {
@@ -608,11 +642,7 @@ class Estimator {
       ++kept;
       parallax.push_back((t.px - it->second).norm());
     }
-    double median = 0;
-    if (!parallax.empty()) {
-      std::nth_element(parallax.begin(), parallax.begin() + static_cast<std::ptrdiff_t>(parallax.size() / 2), parallax.end());
-      median = parallax[parallax.size() / 2];
-    }
+    const double median = parallax.empty() ? 0.0 : upperMedian(parallax);
     const bool key = features::KeyframeSelector{p_.keyframes}.isKeyframe(kept, keyframe_px_.size(), median);
     if (key) {
       keyframe_px_.clear();
@@ -640,21 +670,15 @@ class Estimator {
     Result r;
     r.report = report;
     auto s = backend_->state(w.index);
-    if (!report.usable || !s || !sane(*s)) {  // diverged: restart the window at the prediction
-      ++stats_.reinitializations;
+    if (!report.usable || !s || !sane(*s)) {  // diverged: start over (finish() reports the best guess)
+      r.output.status = TrackingStatus::Lost;
+      r.diverged = r.failed = true;
+      s = sane(w.predicted) ? w.predicted : *state_;
+      s->t = w.t;
+    } else if (w.restarted) {
       r.output.status = TrackingStatus::Reinitialized;
-      r.diverged = true;
-      imu::NavState restart = sane(w.predicted) ? w.predicted : *state_;
-      restart.t = w.t;
-      if (!sane(restart)) {  // the last estimate too: keep only its pose
-        restart.v_W.setZero();
-        restart.bias = {};
-      }
-      backend_ = std::make_unique<Backend>(rig_, p_.backend);
-      backend_->addFrame(w.index, restart, std::nullopt, true, backend::MotionHint{w.motion.still, {}});
-      s = restart;
     }
-    if (w.restarted) r.output.status = TrackingStatus::Reinitialized;
+    r.output.gauge = w.gauge;
     r.state = *s;
     for (const std::size_t id : backend_->frameIds())
       if (const auto x = backend_->state(id)) r.poses.emplace_back(id, x->T_W_B);
@@ -662,10 +686,7 @@ class Estimator {
     Output& o = r.output;
     o.index = w.index;
     o.t = w.t;
-    o.T_W_B = s->T_W_B;
-    o.T_W_C = s->T_W_B * rig_.camera(C::use_frames ? camera::kStandardCamera : camera::kEventCamera).T_B_C;
-    o.v_W = s->v_W;
-    o.bias = s->bias;
+    setState(o, *s);
     o.tracks_events = w.tracks_events;
     o.tracks_frames = w.tracks_frames;
     o.landmarks_in_window = r.landmarks.size();
@@ -687,6 +708,15 @@ class Estimator {
     if (p_.output_landmarks)
       for (const auto& [id, p] : r.landmarks) o.landmarks.push_back(p);
     return r;
+  }
+
+  // The output's pose (of the body, and of the standard camera or else the event camera),
+  // velocity and biases.
+  void setState(Output& o, const imu::NavState& s) const {
+    o.T_W_B = s.T_W_B;
+    o.T_W_C = s.T_W_B * rig_.camera(C::use_frames ? camera::kStandardCamera : camera::kEventCamera).T_B_C;
+    o.v_W = s.v_W;
+    o.bias = s.bias;
   }
 
   // The state to restart from when lost at `now`: the oldest healthy estimate of the last
@@ -722,15 +752,23 @@ class Estimator {
     Output& o = r.output;
     const Verdict verdict = r.diverged ? Verdict::Healthy : health_.afterOptimization(r.report, o.still || o.hold);
     if (verdict == Verdict::Blind && o.status == TrackingStatus::Tracking) o.status = TrackingStatus::ImuOnly;
-    if (verdict == Verdict::Lost) {
+    const bool relost = verdict == Verdict::Lost && last_lost_ && o.t - *last_lost_ < p_.relost_window;
+    if (r.failed || relost) {
+      // The optimisation diverged, or the restart from the last healthy estimate did not
+      // hold: the Initializer starts over from the next frame.
+      r.state = recoverFromLoss(r.state);
+      o.status = TrackingStatus::Lost;
+      setState(o, r.state);
+      ++stats_.lost;
+      last_lost_.reset();
+      reinitialize_ = true;
+    } else if (verdict == Verdict::Lost) {
+      last_lost_ = o.t;
       // The IMU and the tracks disagree beyond their noise, frame after frame: restart from
       // the last estimate that was healthy, carried forward by the IMU alone.
       r.state = recoverFromLoss(r.state);
       o.status = TrackingStatus::Lost;
-      o.T_W_B = r.state.T_W_B;
-      o.T_W_C = r.state.T_W_B * rig_.camera(C::use_frames ? camera::kStandardCamera : camera::kEventCamera).T_B_C;
-      o.v_W = r.state.v_W;
-      o.bias = r.state.bias;
+      setState(o, r.state);
       r.poses.clear();
       r.landmarks.clear();
       r.diverged = true;
@@ -779,9 +817,13 @@ class Estimator {
   std::map<Timestamp, std::size_t> provisional_frames_;  // frame time → bundle index, before initialisation
   std::optional<std::size_t> adopted_;  // the bundle whose tracks the initialisation handed over
   bool fresh_ = false;                  // state_ comes from initialisation: no IMU link yet
-  bool in_gap_ = false;                 // in an IMU gap: no estimate until it ends
   bool restart_pending_ = false;        // judged lost: the next frame starts a new window
-  Timestamp gap_end_ = 0;               // the last bundle with a hole
+  bool reinitialize_ = false;           // given up: the next frame goes to the Initializer
+  bool restarted_ = false;              // re-initialised: the next output starts a new gauge
+  std::size_t gauge_ = 0;
+  SE3 gauge_T_;                         // the current gauge from the Initializer's frame
+  std::optional<imu::NavState> anchor_;  // the last estimate before a re-initialisation
+  std::optional<Timestamp> last_lost_;  // the last restart from the last healthy estimate
   std::deque<imu::NavState> history_;   // recent estimates, for the event windows' motion
   std::deque<imu::NavState> healthy_;   // recent estimates judged healthy, to restart from when lost
   std::map<std::uint64_t, Eigen::Vector3d> landmarks_;  // the backend's, for the depth

@@ -8,7 +8,9 @@
 // Before it succeeds, an initialiser that `needs_tracks` gets the bearings of the tracks
 // that the frontends follow at rotation-only poses (the gyroscope's; position zero). One
 // that also has `landmarks()` and `poses()` (by frame time) hands the tracks it solved to
-// the estimator, which keeps them instead of starting the frontends over.
+// the estimator, which keeps them instead of starting the frontends over. `restart()` starts
+// one over after the estimate was given up (an IMU gap, a kidnap): it may be quicker there,
+// as nothing is gained by waiting.
 #include <concepts>
 #include <map>
 #include <span>
@@ -32,6 +34,9 @@ struct InitFrame {
 
 struct InitParams {
   imu::StaticInitParams still{};
+  /// Still time needed after a restart: the first start waits a full `still.window` (a
+  /// camera put down for a moment is not yet still), a restart wants the estimate back.
+  Duration still_restart_window = milliseconds(500);
   DynamicInitParams dynamic{};
 };
 
@@ -43,13 +48,15 @@ concept Initializer = std::constructible_from<I, const camera::Rig&, const InitP
                         { ci.state() } -> std::convertible_to<imu::NavState>;  ///< at f.t of the last add
                         { ci.reason() } -> std::convertible_to<std::string>;
                         i.reset();
+                        i.restart();
                       };
 
 /// The paper's static initialisation; a still interval that ends too soon starts it over.
 class StaticInit {
  public:
   static constexpr bool needs_tracks = false;
-  StaticInit(const camera::Rig& rig, const InitParams& p) : noise_(rig.imu), p_(p.still), init_(noise_, p_) {}
+  StaticInit(const camera::Rig& rig, const InitParams& p)
+      : noise_(rig.imu), p_(p.still), restart_window_(p.still_restart_window), active_(p_), init_(noise_, active_) {}
   InitStatus add(const InitFrame& f) {
     const auto status = init_.add(f.imu);
     reason_ = init_.reason();
@@ -59,16 +66,23 @@ class StaticInit {
       return InitStatus::Initialized;
     }
     if (status == imu::StaticInitializer::Status::Moving || status == imu::StaticInitializer::Status::StaticIntervalTooShort)
-      init_ = imu::StaticInitializer(noise_, p_);  // wait for the next still interval
+      init_ = imu::StaticInitializer(noise_, active_);  // wait for the next still interval
     return InitStatus::Waiting;
   }
   const imu::NavState& state() const { return state_; }
   const std::string& reason() const { return reason_; }
-  void reset() { init_ = imu::StaticInitializer(noise_, p_); }
+  void reset() { init_ = imu::StaticInitializer(noise_, active_ = p_); }
+  void restart() {
+    active_ = p_;
+    active_.window = restart_window_;
+    init_ = imu::StaticInitializer(noise_, active_);
+  }
 
  private:
   camera::ImuNoise noise_;
   imu::StaticInitParams p_;
+  Duration restart_window_;
+  imu::StaticInitParams active_;  // p_, or with the restart window
   imu::StaticInitializer init_;
   imu::NavState state_;
   std::string reason_ = "collecting still data";
@@ -89,6 +103,7 @@ class DynamicInit {
   const std::map<std::uint64_t, Eigen::Vector3d>& landmarks() const { return init_.landmarks(); }
   const std::map<Timestamp, SE3>& poses() const { return init_.poses(); }
   void reset() { init_.reset(); }
+  void restart() { init_.reset(); }
 
  private:
   DynamicInitializer init_;
@@ -122,6 +137,10 @@ class StaticOrDynamicInit {
   const std::map<Timestamp, SE3>& poses() const { return moving_.poses(); }
   void reset() {
     still_.reset();
+    moving_.reset();
+  }
+  void restart() {
+    still_.restart();
     moving_.reset();
   }
 

@@ -80,6 +80,7 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("keyframes.min_tracked_fraction", &p.keyframes.min_tracked_fraction, "keyframe when fewer tracks survive");
   add("keyframes.min_median_parallax", &p.keyframes.min_median_parallax, "px, keyframe beyond this parallax");
   add("init.window", &p.init.still.window, "s of still data for static initialisation");
+  add("init.restart_window", &p.init.still_restart_window, "s of still data for a static re-initialisation");
   add("init.dynamic.min_duration", &p.init.dynamic.min_duration, "s of tracks before the first in-motion attempt");
   add("init.dynamic.max_duration", &p.init.dynamic.max_duration, "s of tracks kept for the in-motion initialisation");
   add("init.dynamic.min_points", &p.init.dynamic.min_points, "points with parallax needed to initialise in motion");

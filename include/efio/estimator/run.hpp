@@ -26,6 +26,8 @@ struct RunOptions {
 struct RunResult {
   Trajectory estimate;      ///< T_W_C per output
   Trajectory ground_truth;  ///< the source's, when it has some
+  /// When each re-initialisation's gauge begins (its first output): for eval::EvalParams.
+  std::vector<Timestamp> new_gauges;
   std::vector<Output> outputs;
   Stats stats;
   double wall_seconds = 0;  ///< the estimation (not the reading)
@@ -53,6 +55,7 @@ RunResult run(Source& source, const camera::Rig& rig, const Params<C>& params, c
   Timestamp last = 0;
   auto take = [&](std::vector<Output> outs) {
     for (auto& x : outs) {
+      if (x.gauge > r.new_gauges.size()) r.new_gauges.push_back(x.t);
       if (o.on_output) o.on_output(x);
       if (!o.keep_outputs) continue;
       r.estimate.push_back({x.t, x.T_W_C});

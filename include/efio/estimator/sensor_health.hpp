@@ -22,6 +22,7 @@
 #include <opencv2/core.hpp>
 
 #include "efio/backend/backend.hpp"
+#include "efio/core/median.hpp"
 #include "efio/core/se3.hpp"
 #include "efio/features/usable_area.hpp"
 
@@ -56,6 +57,17 @@ struct SensorHealthParams {
   /// `max_blind_frames` frames in a row: the IMU alone carries the estimate.
   std::size_t min_visual = 10;
   std::size_t max_blind_frames = 24;
+  /// A new view: on every sensor of the configuration, tracked at this frame and the one
+  /// before with at least `new_view_min_tracks` tracks then, fewer than `new_view_survival`
+  /// of them went on (a kidnap, a cut in the recording). A sensor not tracked at either
+  /// frame (black frames, then the lights come on) cannot confirm it. Fast motion ends tracks one by one at
+  /// the border; this ends them all at once, wherever they were. An event frame whose
+  /// window fell behind (it grew by more than `new_view_lag` of the time since the previous
+  /// frame: fewer than its N events came in, as when the camera stops) still shows the old
+  /// view, and says nothing about the view now.
+  std::size_t new_view_min_tracks = 20;
+  double new_view_survival = 0.1;
+  double new_view_lag = 0.4;
 };
 
 /// One sensor at one frame.
@@ -64,6 +76,9 @@ struct SensorState {
   std::size_t tracks = 0;          ///< tracks after this frame
   std::size_t persistent = 0;      ///< of them with a landmark
   std::size_t agreeing = 0;        ///< persistent tracks within agree_px of the prediction
+  std::size_t before = 0;          ///< tracks after the sensor's previous frame
+  std::size_t continued = 0;       ///< of them tracked into this frame
+  bool lagging = false;            ///< an event frame whose window fell behind (new_view_lag)
   double prediction_px = std::numeric_limits<double>::quiet_NaN();  ///< median disagreement
   double usable = 1.0;             ///< usable fraction of the image (frames)
   double sigma_scale = 1.0;        ///< applied to its reprojection σ
@@ -87,7 +102,10 @@ class SensorHealth {
 
   /// Starts a frame: clears the per-frame state of both sensors.
   void beginFrame() {
-    for (auto& s : sensors_) s = SensorState{};
+    for (std::size_t i = 0; i < sensors_.size(); ++i) {
+      if (!sensors_[i].tracked) last_[i] = {};  // a new view is judged on consecutive frames
+      sensors_[i] = SensorState{};
+    }
   }
 
   /// The usable area of a standard frame (`usable`: 255 where a patch may be); false when
@@ -99,15 +117,22 @@ class SensorHealth {
 
   /// A sensor's tracks after its frontend ran on frame `frame` at the predicted camera pose:
   /// how many there are, and how far the persistent ones are from their landmarks there.
+  /// `span`: the seconds of data in the image (an event frame's window; 0 for a frame), at
+  /// time `t`.
   template <class Frontend>
-  void observeTracks(int sensor, const Frontend& f, std::size_t frame, const SE3& T_W_C_predicted) {
+  void observeTracks(int sensor, const Frontend& f, std::size_t frame, const SE3& T_W_C_predicted, double span = 0,
+                     Timestamp t = 0) {
     SensorState& s = sensors_[static_cast<std::size_t>(sensor)];
     s.tracked = true;
+    auto& last = last_[static_cast<std::size_t>(sensor)];
+    s.lagging = last.frame && span - last.span > p_.new_view_lag * nsToSeconds(t - last.t);
+    s.before = last.frame ? last.tracks : 0;
     const SE3 T_C_W = T_W_C_predicted.inverse();
     std::vector<double> d;
     for (const auto& t : f.tracks()) {
       if (t.history.empty() || t.history.back().frame != frame) continue;
       ++s.tracks;
+      s.continued += t.history.size() >= 2 && last.frame && t.history[t.history.size() - 2].frame == *last.frame;
       if (!t.persistent) continue;
       ++s.persistent;
       const auto px = f.camera().project(T_C_W * t.p_W);
@@ -115,11 +140,25 @@ class SensorHealth {
       d.push_back((*px - t.px.template cast<double>()).norm());
       if (d.back() <= p_.agree_px) ++s.agreeing;
     }
-    if (d.size() >= 5) {
-      std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
-      s.prediction_px = d[d.size() / 2];
-    }
+    if (d.size() >= 5) s.prediction_px = upperMedian(d);
     s.sigma_scale = std::isfinite(s.prediction_px) ? std::clamp(s.prediction_px / p_.reference_px, 1.0, p_.max_sigma_scale) : 1.0;
+    last = {frame, s.tracks, span, t};
+  }
+
+  /// Whether this frame shows a new view (see new_view_survival): what the estimate knew
+  /// of the scene is gone on every sensor at once. An event frame that fell behind neither
+  /// confirms nor denies it.
+  bool newView(bool has_events, bool has_frames) const {
+    bool judged = false;
+    for (int i = 0; i < 2; ++i) {
+      if (!(i == kEvents ? has_events : has_frames)) continue;
+      const SensorState& s = sensors_[static_cast<std::size_t>(i)];
+      if (s.tracked && s.lagging) continue;
+      if (!s.tracked || s.before < p_.new_view_min_tracks) return false;
+      if (static_cast<double>(s.continued) >= p_.new_view_survival * static_cast<double>(s.before)) return false;
+      judged = true;
+    }
+    return judged;
   }
 
   /// The main sensor for this frame among those the estimator has (see main_min_score).
@@ -145,31 +184,37 @@ class SensorHealth {
   /// `held`: a still or hold prior constrained the frame (a still or hovering camera sees
   /// no parallax and has no landmarks, yet is not blind).
   Verdict afterOptimization(const backend::OptimizationReport& r, bool held = false) {
-    imu_chi2_ = r.imu_chi2;
     blind_ = r.newest[0] + r.newest[1] < p_.min_visual && !held ? blind_ + 1 : 0;
     if (r.imu_chi2 >= 0) recent_chi2_.push_back(r.imu_chi2);
     while (recent_chi2_.size() > p_.lost_frames) recent_chi2_.pop_front();
     if (recent_chi2_.size() == p_.lost_frames) {
       std::vector<double> v(recent_chi2_.begin(), recent_chi2_.end());
-      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-      if (v[v.size() / 2] > p_.lost_imu_chi2) return Verdict::Lost;
+      if (upperMedian(v) > p_.lost_imu_chi2) return Verdict::Lost;
     }
     return blind_ > p_.max_blind_frames ? Verdict::Blind : Verdict::Healthy;
   }
 
   /// Forgets the history (a restart: the new window owes nothing to the old one).
-  void restart() { recent_chi2_.clear(); }
+  void restart() {
+    recent_chi2_.clear();
+    last_ = {};
+  }
 
   const SensorState& sensor(int s) const { return sensors_[static_cast<std::size_t>(s)]; }
-  double imuChi2() const { return imu_chi2_; }
 
  private:
   SensorHealthParams p_;
   std::array<SensorState, 2> sensors_{};
   int main_ = kFrames;
-  double imu_chi2_ = -1;
   std::deque<double> recent_chi2_;
   std::size_t blind_ = 0;  // frames in a row without visual residuals
+  struct Last {
+    std::optional<std::size_t> frame;  // the sensor's previous tracked frame
+    std::size_t tracks = 0;            // its tracks then
+    double span = 0;                   // s, its image's
+    Timestamp t = 0;
+  };
+  std::array<Last, 2> last_{};
 };
 
 }  // namespace efio::estimator

@@ -21,6 +21,10 @@ struct EvalParams {
   double align_from = 3.0, align_to = 8.0;  ///< s after the first ground-truth pose
   /// Sub-trajectory lengths for the relative error, in % of the distance travelled.
   std::vector<double> relative_lengths_percent = {10, 20, 30, 40, 50};
+  /// Times at which the estimate starts a new gauge (a re-initialisation: its position and
+  /// yaw are not those of the gauge before). Each gauge is aligned on its own: on its part
+  /// of the alignment span, or when that is under 1 s, on its first 5 s.
+  std::vector<Timestamp> new_gauges;
 };
 
 /// An estimate paired with ground truth interpolated at its time.
@@ -63,7 +67,9 @@ struct Metrics {
   double mean_position_error_percent = 0;
   double mean_yaw_error_deg_per_m = 0;
   double ate_rmse = 0;                  ///< m
-  SimilarityTransform transform;        ///< est → gt
+  SimilarityTransform transform;        ///< est → gt (the first gauge's)
+  std::vector<SimilarityTransform> transforms;  ///< est → gt, per gauge (EvalParams::new_gauges)
+  std::vector<std::size_t> gauge;       ///< per pose
   std::vector<double> position_error;   ///< m, per pose
   std::vector<double> distance_at;      ///< m travelled at each pose
   std::vector<RelativeError> relative;
@@ -80,22 +86,43 @@ inline Metrics evaluate(const Trajectory& gt, const Trajectory& est, const EvalP
   if (a.t.size() < 2) throw DataError("evaluate: fewer than 2 estimated poses fall within the ground truth");
   Metrics m;
   m.poses = a.t.size();
-  // The alignment span, relative to the first ground-truth pose.
+  // Each gauge's alignment: on its poses in the alignment span (relative to the first
+  // ground-truth pose), or on its first 5 s when that span holds less than 1 s of it.
   const Timestamp t0 = gt.front().t;
-  std::vector<Eigen::Vector3d> pe, pg;
-  for (std::size_t i = 0; i < a.t.size(); ++i) {
-    const double s = nsToSeconds(a.t[i] - t0);
-    if (s >= p.align_from && s <= p.align_to) {
+  std::vector<std::size_t> gauge(a.t.size(), 0);
+  for (std::size_t i = 0; i < a.t.size(); ++i)
+    for (const Timestamp g : p.new_gauges) gauge[i] += a.t[i] >= g;
+  const std::size_t gauges = a.t.empty() ? 1 : gauge.back() + 1;
+  std::vector<SimilarityTransform> transforms(gauges);
+  for (std::size_t k = 0; k < gauges; ++k) {
+    std::vector<std::size_t> in_span, first;
+    for (std::size_t i = 0; i < a.t.size(); ++i) {
+      if (gauge[i] != k) continue;
+      const double s = nsToSeconds(a.t[i] - t0);
+      if (s >= p.align_from && s <= p.align_to) in_span.push_back(i);
+      if (first.empty() || a.t[i] - a.t[first.front()] <= milliseconds(5000)) first.push_back(i);
+    }
+    const bool own_span = !in_span.empty() && a.t[in_span.back()] - a.t[in_span.front()] >= milliseconds(1000);
+    const auto& use = own_span || gauges == 1 ? in_span : first;
+    if (k > 0 && use.size() < 3) {  // too short to align: the gauge before's
+      transforms[k] = transforms[k - 1];
+      continue;
+    }
+    std::vector<Eigen::Vector3d> pe, pg;
+    for (const std::size_t i : use) {
       pe.push_back(a.est[i].translation());
       pg.push_back(a.gt[i].translation());
     }
+    transforms[k] = align(pe, pg, p.alignment);
   }
-  m.transform = align(pe, pg, p.alignment);
+  m.transform = transforms.front();
   double sum = 0, sum2 = 0, yaw = 0;
   m.distance_at.push_back(0);
+  m.transforms = transforms;
+  m.gauge = gauge;
   for (std::size_t i = 0; i < a.t.size(); ++i) {
     if (i > 0) m.distance_at.push_back(m.distance_at.back() + (a.gt[i].translation() - a.gt[i - 1].translation()).norm());
-    const SE3 e = m.transform.apply(a.est[i]);
+    const SE3 e = transforms[gauge[i]].apply(a.est[i]);
     const double d = (e.translation() - a.gt[i].translation()).norm();
     m.position_error.push_back(d);
     sum += d;
@@ -120,6 +147,7 @@ inline Metrics evaluate(const Trajectory& gt, const Trajectory& est, const EvalP
       j = std::max(j, i);
       while (j < a.t.size() && m.distance_at[j] - m.distance_at[i] < r.length) ++j;
       if (j == a.t.size()) break;
+      if (gauge[i] != gauge[j]) continue;  // across a re-initialisation: no relative motion
       const SE3 dg = a.gt[i].inverse() * a.gt[j], de = a.est[i].inverse() * a.est[j];
       r.errors.push_back(100.0 * (dg.inverse() * de).translation().norm() / r.length);
     }

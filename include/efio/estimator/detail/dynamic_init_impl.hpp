@@ -99,22 +99,32 @@ inline DynamicInitializer::Status DynamicInitializer::addFrame(Timestamp t, std:
   return status_;
 }
 
-inline std::vector<DynamicInitializer::Delta> DynamicInitializer::integrate() const {
+inline std::vector<DynamicInitializer::Delta> DynamicInitializer::integrate(double& excitation) const {
   std::vector<Delta> deltas;
+  std::vector<Eigen::Vector3d> force;  // specific force in the first body frame
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   imu::Preintegration pi(noise_, bias_);
   std::size_t i = 0;
   for (const Frame& f : frames_) {
     while (i + 1 < imu_.size() && imu_[i + 1].t <= f.t) {
       pi.integrate(imu_[i], imu_[i + 1]);
+      force.push_back(pi.deltaR() * (imu_[i + 1].acc - bias_.acc));
+      mean += force.back();
       ++i;
     }
     deltas.push_back({pi.deltaR(), pi.deltaV(), pi.deltaP(), pi.dtSeconds()});
   }
+  const double n = static_cast<double>(std::max<std::size_t>(1, force.size()));
+  mean /= n;
+  double var = 0;
+  for (const auto& x : force) var += (x - mean).squaredNorm();
+  excitation = std::sqrt(var / n);
   return deltas;
 }
 
 inline bool DynamicInitializer::solve() {
-  const std::vector<Delta> d = integrate();
+  double excitation = 0;
+  const std::vector<Delta> d = integrate(excitation);
   const std::size_t K = frames_.size();
   // Per frame: the body's camera centre is c = A_k y + o_k with y = (v0, g) (the IMU's
   // positions, up to the first frame's velocity and gravity, in W0: the first body frame).
@@ -154,27 +164,12 @@ inline bool DynamicInitializer::solve() {
               std::to_string(p_.min_points) + " are needed";
     return false;
   }
-  double excitation = 0;
-  // Excitation: without acceleration (rotation removed, the specific force is constant)
-  // the scale is free, and so is the velocity.
-  {
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    std::vector<Eigen::Vector3d> f;
-    imu::Preintegration pi(noise_, bias_);
-    for (std::size_t i = 0; i + 1 < imu_.size() && imu_[i + 1].t <= frames_.back().t; ++i) {
-      pi.integrate(imu_[i], imu_[i + 1]);
-      f.push_back(pi.deltaR() * (imu_[i + 1].acc - bias_.acc));
-      mean += f.back();
-    }
-    mean /= static_cast<double>(std::max<std::size_t>(1, f.size()));
-    double var = 0;
-    for (const auto& x : f) var += (x - mean).squaredNorm();
-    excitation = std::sqrt(var / static_cast<double>(std::max<std::size_t>(1, f.size())));
-    if (excitation < p_.min_excitation) {
-      reason_ = detail::format("waiting for acceleration: the specific force varies by %.2f m/s^2 (rotation removed), %.2f are needed",
-                       excitation, p_.min_excitation);
-      return false;
-    }
+  // Without acceleration (rotation removed, the specific force is constant) the scale is
+  // free, and so is the velocity.
+  if (excitation < p_.min_excitation) {
+    reason_ = detail::format("waiting for acceleration: the specific force varies by %.2f m/s^2 (rotation removed), %.2f are needed",
+                             excitation, p_.min_excitation);
+    return false;
   }
 
   // The linear system in (X_j, y), X_j eliminated; `depth` weights each view by its
