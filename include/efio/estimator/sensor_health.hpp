@@ -59,12 +59,12 @@ struct SensorHealthParams {
   std::size_t max_blind_frames = 24;
   /// A new view: on every sensor of the configuration, tracked at this frame and the one
   /// before with at least `new_view_min_tracks` tracks then, fewer than `new_view_survival`
-  /// of them went on (a kidnap, a cut in the recording). A sensor not tracked at either
-  /// frame (black frames, then the lights come on) cannot confirm it. Fast motion ends tracks one by one at
-  /// the border; this ends them all at once, wherever they were. An event frame whose
-  /// window fell behind (it grew by more than `new_view_lag` of the time since the previous
-  /// frame: fewer than its N events came in, as when the camera stops) still shows the old
-  /// view, and says nothing about the view now.
+  /// of them went on (a kidnap, a cut in the recording). Fast motion ends tracks one by one
+  /// at the border; this ends them all at once, wherever they were. A sensor not tracked at
+  /// either frame (black frames, then the lights come on) cannot confirm it. An event frame
+  /// whose window fell behind (it grew by more than `new_view_lag` of the time since the
+  /// previous frame: fewer than its N events came in, as when the camera stops) still shows
+  /// the old view, and neither confirms nor denies it.
   std::size_t new_view_min_tracks = 20;
   double new_view_survival = 0.1;
   double new_view_lag = 0.4;
