@@ -13,6 +13,7 @@
 
 using namespace efio;
 using test::Recorded;
+using test::runOn;
 
 namespace {
 
@@ -48,12 +49,6 @@ double worstDrift(const estimator::RunResult& r) {
   }
   CHECK(compared + 2 >= r.estimate.size());
   return worst;
-}
-
-template <class C>
-estimator::RunResult runOn(const Recorded& r, estimator::Params<C> p = {}) {
-  MemorySource source(r.info, r.all);
-  return estimator::run<C>(source, r.rig, p);
 }
 
 template <class C>

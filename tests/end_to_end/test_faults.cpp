@@ -17,6 +17,7 @@
 
 using namespace efio;
 using test::Recorded;
+using test::runOn;
 
 namespace {
 
@@ -34,11 +35,6 @@ const Recorded& clean() {
 
 bool inside(Timestamp t, double from, double to) { return t >= Timestamp(from * kSecond) && t < Timestamp(to * kSecond); }
 
-template <class C>
-estimator::RunResult runOn(const Recorded& r) {
-  MemorySource source(r.info, r.all);
-  return estimator::run<C>(source, r.rig, estimator::Params<C>{});
-}
 
 // The properties every fault must keep.
 void survives(const estimator::RunResult& r, double last_gt_s) {

@@ -15,15 +15,11 @@
 
 using namespace efio;
 using test::Recorded;
+using test::runOn;
 using test::simulate;
 
 namespace {
 
-template <class C>
-estimator::RunResult runOn(const Recorded& r) {
-  MemorySource source(r.info, r.all);
-  return estimator::run<C>(source, r.rig, estimator::Params<C>{});
-}
 
 double percent(const estimator::RunResult& r) { return eval::evaluate(r.ground_truth, r.estimate).mean_position_error_percent; }
 
