@@ -20,14 +20,14 @@ using test::simulate;
 namespace {
 
 template <class C>
-estimator::RunResult runFrom(const Recorded& r, double start) {
+estimator::RunResult runFrom(const Recorded& r, double start, const estimator::Params<C>& params = {}) {
   SliceSource source(std::make_unique<MemorySource>(r.info, r.all), start);
-  return estimator::run<C>(source, r.rig, estimator::Params<C>{});
+  return estimator::run<C>(source, r.rig, params);
 }
 
 template <class C>
-void initialisesAndTracks(const Recorded& r, double start, double max_percent) {
-  const auto run = runFrom<C>(r, start);
+void initialisesAndTracks(const Recorded& r, double start, double max_percent, const estimator::Params<C>& params = {}) {
+  const auto run = runFrom<C>(r, start, params);
   INFO(C::name << ": " << run.stats.init_message);
   REQUIRE(run.estimate.size() > 24);
   const double after = nsToSeconds(run.estimate.front().t) - start;
@@ -51,6 +51,11 @@ TEST_CASE("a start in motion initialises within a second and tracks", "[e2e][ini
   SECTION("boxes: frames and IMU") {
     const auto c = sim::suiteCase("moving-start-boxes", 9.0);
     initialisesAndTracks<estimator::FramesImu>(simulate(c.params), c.start, 0.5);
+  }
+  SECTION("boxes with twice the usual gyro bias: the window learns it (its prior is loose after a start in motion)") {
+    auto c = sim::suiteCase("moving-start-boxes", 9.0);
+    c.params.imu.initial_gyro_bias_sigma = 0.01;  // rad/s per axis, not measured: the start is in motion
+    initialisesAndTracks<estimator::EventsFramesImu>(simulate(c.params), c.start, 0.5);
   }
 }
 

@@ -12,8 +12,10 @@
 // It waits (and says why) while the tracks are too short, the parallax too small, the
 // velocity unobservable (constant velocity: the scale is free) or the solution
 // inconsistent. The gyroscope bias is taken as given (zero, or a previous estimate):
-// over a second its error bends the rotations by less than the tracks can tell, and the
-// sliding window estimates it from there.
+// over half a second the rotation it adds looks like a sideways velocity (exactly so in
+// front of a plane), and refining it here with the rest gave 0.02-0.16 rad/s for a true
+// 0 on the suite's starts. The sliding window estimates it, from a prior of
+// `gyro_bias_sigma` (the Initializer's gyroBiasSigma()).
 #include <array>
 #include <cstdint>
 #include <deque>
@@ -49,7 +51,11 @@ struct DynamicInitParams {
   /// frames before initialisation are rendered with the rotation only, so their corners
   /// smear along the translation (about 1 px at f = 200); the frames' corners do not.
   std::array<double, 2> bearing_sigma = {0.005, 0.002};
-  double max_rms_sigmas = 1.0;       ///< RMS bearing error of the solution, in bearing_sigma
+  double max_rms_sigmas = 1.5;       ///< RMS bearing error of the solution, in bearing_sigma
+  /// rad/s: the gyroscope bias is not estimated in motion (over half a second a bias
+  /// turns the bearings as a sideways velocity does, in front of a plane exactly), so the
+  /// sliding window starts with this looser prior on it than after a still start
+  double gyro_bias_sigma = 0.01;
   double gravity = imu::kGravity;        ///< m/s²
 };
 

@@ -391,6 +391,7 @@ class Estimator {
     state_->T_W_B = gauge_T_ * initial.T_W_B;
     state_->v_W = gauge_T_.so3() * initial.v_W;
     if (!stats_.initialized_at) stats_.initialized_at = b.t;
+    if constexpr (requires { init_.gyroBiasSigma(); }) init_gyro_bias_sigma_ = init_.gyroBiasSigma();
     fresh_ = true;
     provisional_.reset();
     if constexpr (requires { init_.landmarks(); init_.poses(); }) {
@@ -654,7 +655,13 @@ class Estimator {
   // The backend step (may run on the backend thread: touches only the backend).
   Result optimize(Work w) {
     const auto t0 = Clock::now();
-    if (w.reset || !backend_) backend_ = std::make_unique<Backend>(rig_, p_.backend);
+    if (w.reset || !backend_) {
+      typename Backend::Params params = p_.backend;
+      if constexpr (requires { params.initial_gyro_bias_sigma; })
+        if (init_gyro_bias_sigma_ > 0) params.initial_gyro_bias_sigma = init_gyro_bias_sigma_;
+      init_gyro_bias_sigma_ = 0;  // a later window (after a loss) starts from an estimated bias
+      backend_ = std::make_unique<Backend>(rig_, params);
+    }
     if constexpr (requires { backend_->setSigmaScale(0, 1.0); })
       for (int sensor = 0; sensor < 2; ++sensor) backend_->setSigmaScale(sensor, w.sigma_scale[static_cast<std::size_t>(sensor)]);
     backend_->addFrame(w.index, w.predicted, std::move(w.preintegration), w.keyframe, w.motion);
@@ -817,6 +824,7 @@ class Estimator {
   std::map<Timestamp, std::size_t> provisional_frames_;  // frame time → bundle index, before initialisation
   std::optional<std::size_t> adopted_;  // the bundle whose tracks the initialisation handed over
   bool fresh_ = false;                  // state_ comes from initialisation: no IMU link yet
+  double init_gyro_bias_sigma_ = 0;     // rad/s, the initialiser's gyro bias σ for the next window (0: the backend's)
   bool restart_pending_ = false;        // judged lost: the next frame starts a new window
   bool reinitialize_ = false;           // given up: the next frame goes to the Initializer
   bool restarted_ = false;              // re-initialised: the next output starts a new gauge

@@ -10,7 +10,8 @@
 // that also has `landmarks()` and `poses()` (by frame time) hands the tracks it solved to
 // the estimator, which keeps them instead of starting the frontends over. `restart()` starts
 // one over after the estimate was given up (an IMU gap, a kidnap): it may be quicker there,
-// as nothing is gained by waiting.
+// as nothing is gained by waiting. One that has `gyroBiasSigma()` says how well its state's
+// gyro bias is known (rad/s; 0: as well as the backend's prior assumes, after a still start).
 #include <concepts>
 #include <map>
 #include <span>
@@ -93,7 +94,8 @@ class DynamicInit {
  public:
   static constexpr bool needs_tracks = true;
   DynamicInit(const camera::Rig& rig, const InitParams& p)
-      : init_(rig.imu, {rig.camera(camera::kEventCamera).T_B_C, rig.camera(camera::kStandardCamera).T_B_C}, p.dynamic) {}
+      : init_(rig.imu, {rig.camera(camera::kEventCamera).T_B_C, rig.camera(camera::kStandardCamera).T_B_C}, p.dynamic),
+        gyro_bias_sigma_(p.dynamic.gyro_bias_sigma) {}
   InitStatus add(const InitFrame& f) {
     return init_.addFrame(f.t, f.imu, f.bearings) == DynamicInitializer::Status::Initialized ? InitStatus::Initialized
                                                                                             : InitStatus::Waiting;
@@ -102,11 +104,14 @@ class DynamicInit {
   const std::string& reason() const { return init_.reason(); }
   const std::map<std::uint64_t, Eigen::Vector3d>& landmarks() const { return init_.landmarks(); }
   const std::map<Timestamp, SE3>& poses() const { return init_.poses(); }
+  /// The gyro bias is taken as given, not measured (DynamicInitParams::gyro_bias_sigma).
+  double gyroBiasSigma() const { return gyro_bias_sigma_; }
   void reset() { init_.reset(); }
   void restart() { init_.reset(); }
 
  private:
   DynamicInitializer init_;
+  double gyro_bias_sigma_;
 };
 
 /// Both: a still start initialises statically (it measures the gyro bias), a moving one
@@ -119,12 +124,14 @@ class StaticOrDynamicInit {
     if (still_.add(f) == InitStatus::Initialized) {
       state_ = still_.state();
       reason_ = still_.reason();
+      gyro_bias_sigma_ = 0;  // measured while still
       moving_.reset();  // its landmarks and poses are not the state's
       return InitStatus::Initialized;
     }
     if (moving_.add(f) == InitStatus::Initialized) {
       state_ = moving_.state();
       reason_ = moving_.reason();
+      gyro_bias_sigma_ = moving_.gyroBiasSigma();
       return InitStatus::Initialized;
     }
     reason_ = "static: " + still_.reason() + "; dynamic: " + moving_.reason();
@@ -135,6 +142,7 @@ class StaticOrDynamicInit {
   /// Empty after a static initialisation.
   const std::map<std::uint64_t, Eigen::Vector3d>& landmarks() const { return moving_.landmarks(); }
   const std::map<Timestamp, SE3>& poses() const { return moving_.poses(); }
+  double gyroBiasSigma() const { return gyro_bias_sigma_; }
   void reset() {
     still_.reset();
     moving_.reset();
@@ -149,6 +157,7 @@ class StaticOrDynamicInit {
   DynamicInit moving_;
   imu::NavState state_;
   std::string reason_;
+  double gyro_bias_sigma_ = 0;
 };
 
 static_assert(Initializer<StaticInit> && Initializer<DynamicInit> && Initializer<StaticOrDynamicInit>);

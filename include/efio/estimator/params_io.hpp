@@ -63,6 +63,8 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
     add("backend.reject", &p.backend.reject, "sigma; observations further off are dropped");
     add("backend.zero_velocity_sigma", &p.backend.zero_velocity_sigma, "m/s, no-motion prior");
     add("backend.hold_sigma", &p.backend.hold_sigma, "m, how far a hovering body strays from its hold position (Cauchy scale)");
+    add("backend.initial_gyro_bias_sigma", &p.backend.initial_gyro_bias_sigma, "rad/s, prior on the gyro bias at the first state");
+    add("backend.initial_acc_bias_sigma", &p.backend.initial_acc_bias_sigma, "m/s^2, prior on the accelerometer bias at the first state");
     add("backend.min_observations", &p.backend.min_observations, "observations before a landmark is optimised");
     add("backend.max_iterations", &p.backend.max_iterations, "Ceres iterations per frame");
     add("backend.marginalize_landmarks_of_every_frame", &p.backend.marginalize_landmarks_of_every_frame,
@@ -91,6 +93,7 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("init.dynamic.bearing_sigma_events", &p.init.dynamic.bearing_sigma[0], "rad, an event-frame bearing's noise before initialisation");
   add("init.dynamic.bearing_sigma_frames", &p.init.dynamic.bearing_sigma[1], "rad, a frame bearing's noise");
   add("init.dynamic.max_rms_sigmas", &p.init.dynamic.max_rms_sigmas, "RMS bearing error of the solution accepted, in bearing sigmas");
+  add("init.dynamic.gyro_bias_sigma", &p.init.dynamic.gyro_bias_sigma, "rad/s, the window's gyro bias prior after an in-motion start (the bias is not measured there)");
   add("still.window", &p.still_events.window, "s, event-rate window of the no-motion detector");
   add("still.min_rate", &p.still_events.min_rate, "events/s; below it the sensor is still");
   add("hold.px", &p.hold_px, "px; a hover when the median track motion (rotation removed) over hold.frames frames is below; it ends when they moved this much since");
@@ -109,6 +112,10 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("health.max_blind_frames", &p.health.max_blind_frames, "blind frames in a row beyond which the estimate is IMU-only");
   add("hold.frames", &p.hold_frames, "frames over which the hover test measures motion");
   add("hold.release_frames", &p.hold_release_frames, "frames (at most) over which a hold's motion is measured to end it (below the track history, 40)");
+  add("health.new_view_min_tracks", &p.health.new_view_min_tracks, "tracks a sensor needs at the frame before to judge a new view");
+  add("health.new_view_survival", &p.health.new_view_survival, "a new view when fewer tracks than this fraction went on, on every sensor");
+  add("health.new_view_lag", &p.health.new_view_lag, "an event window that grew by more than this fraction of the frame interval judges no new view");
+  add("relost_window", &p.relost_window, "s; lost again this soon after a recovery: the Initializer starts a new gauge");
   add("max_speed", &p.max_speed, "m/s; a faster estimate is reset");
   add("max_imu_gap", &p.max_imu_gap, "s; a longer IMU gap stops the estimate, which restarts after it");
   add("backend_thread", &p.backend_thread, "run the backend on its own thread");
