@@ -46,7 +46,11 @@ class StreamStats {
     }
   }
 
-  void print(const char* name) const {
+  std::size_t count() const { return count_; }
+
+  /// A gap is a period longer than 10 median periods and than `min_gap` (events come µs
+  /// apart: 26 µs between two is no gap that matters).
+  void print(const char* name, efio::Duration min_gap = 0) const {
     if (count_ == 0) {
       std::printf("%-13s %12s\n", name, "absent");
       return;
@@ -64,12 +68,12 @@ class StreamStats {
     auto heap = longest_;
     std::vector<std::pair<efio::Duration, Timestamp>> gaps;
     while (!heap.empty()) {
-      if (heap.top().first > 10 * median) gaps.push_back(heap.top());
+      if (heap.top().first > std::max(10 * median, min_gap)) gaps.push_back(heap.top());
       heap.pop();
     }
     std::sort(gaps.rbegin(), gaps.rend());
-    std::printf("   median period %.9f s, %s%zu gap(s) > 10x\n", efio::nsToSeconds(median),
-                gaps.size() == kLongest ? ">=" : "", gaps.size());
+    std::printf("   median period %.9f s, %s%zu gap(s) > %.6f s\n", efio::nsToSeconds(median), gaps.size() == kLongest ? ">=" : "",
+                gaps.size(), efio::nsToSeconds(std::max(10 * median, min_gap)));
     for (std::size_t i = 0; i < std::min<std::size_t>(gaps.size(), 5); ++i)
       std::printf("%-13s   gap of %.6f s after t = %s\n", "", efio::nsToSeconds(gaps[i].first),
                   efio::io::formatSeconds(gaps[i].second).c_str());
@@ -86,8 +90,9 @@ class StreamStats {
 };
 
 int usage(int code) {
-  std::puts("usage: efio_inspect PATH [--width W --height H]\n"
-            "  PATH: an Event Camera Dataset folder or a ROS bag");
+  std::puts("usage: efio_inspect PATH [--width W --height H] [--imu-range G,DPS]\n"
+            "  PATH: an Event Camera Dataset folder, an AEDAT file or a ROS bag\n"
+            "  --imu-range G,DPS  the IMU's full scale (e.g. 8,1000) for an AEDAT 2.0 file whose header does not say");
   return code;
 }
 
@@ -101,6 +106,13 @@ int main(int argc, char** argv) {
     if (a == "-h" || a == "--help") return usage(0);
     if ((a == "--width" || a == "--height") && i + 1 < argc) {
       (a == "--width" ? options.width : options.height) = std::atoi(argv[++i]);
+    } else if (a == "--imu-range" && i + 1 < argc) {
+      try {
+        efio::examples::parseImuRange(argv[++i], options);
+      } catch (const efio::Error& e) {
+        std::cerr << "efio_inspect: " << e.what() << "\n";
+        return 2;
+      }
     } else if (path.empty() && a.rfind("--", 0) != 0) {
       path = a;
     } else {
@@ -113,18 +125,26 @@ int main(int argc, char** argv) {
     auto source = efio::examples::openDataset(path, options);
     const auto& info = source->info();
     StreamStats events, imu, frames, gt;
+    double acc_sum = 0, gyro_sum = 0;  // |acc|, |gyro|: a unit error shows at a glance
     while (auto batch = source->next()) {
       for (const auto& e : batch->events) events.add(e.t);
-      for (const auto& s : batch->imu) imu.add(s.t);
+      for (const auto& s : batch->imu) {
+        imu.add(s.t);
+        acc_sum += s.acc.norm();
+        gyro_sum += s.gyro.norm();
+      }
       for (const auto& f : batch->frames) frames.add(f.t);
       for (const auto& g : batch->ground_truth) gt.add(g.t);
     }
     std::printf("%s: sensor %dx%d\n", info.name.c_str(), info.width, info.height);
     std::printf("%-13s %12s %16s %16s %12s\n", "stream", "count", "first [s]", "last [s]", "rate [Hz]");
-    events.print("events");
+    events.print("events", efio::milliseconds(10));
     imu.print("imu");
     frames.print("frames");
     gt.print("ground truth");
+    if (imu.count() > 0)
+      std::printf("imu mean |acc| %.2f m/s^2, mean |gyro| %.3f rad/s\n", acc_sum / static_cast<double>(imu.count()),
+                  gyro_sum / static_cast<double>(imu.count()));
   } catch (const efio::Error& e) {
     std::cerr << "efio_inspect: " << e.what() << "\n";
     return 1;

@@ -42,6 +42,7 @@ const char* kUsage = R"(usage: efio_run [options]
   --calib FILE       Kalibr camchain-imucam YAML, ze rig YAML or ECD calib.txt
                      (default: the dataset's camchain-imucam.yaml + imu.yaml, else calib.txt)
   --imu FILE         Kalibr imu.yaml (default: imu.yaml beside the camchain)
+  --imu-range G,DPS  the IMU's full scale, e.g. 8,1000 (an AEDAT 2.0 file whose header does not say)
   --params FILE      YAML overrides of estimator parameters (see --print-params)
   --out DIR          output folder (default: efio_out)
   --threads N        1: deterministic single thread (default); 2: backend on its own thread
@@ -66,6 +67,7 @@ struct Options {
   double sim_duration = 10.0;
   std::optional<unsigned> sim_seed;
   double start = 0, duration = 0;  // the slice of the data run on (duration 0: to the end)
+  examples::DatasetOptions dataset_options;
   std::string sim_scene = "poster", sim_motion = "6dof", sim_case;
   double lights_off_start = -1, lights_off_duration = 0;
   bool sim_hdr = false;
@@ -270,6 +272,7 @@ int main(int argc, char** argv) {
       else if (a == "--mode") o.mode = value();
       else if (a == "--calib") o.calib = value();
       else if (a == "--imu") o.imu = value();
+      else if (a == "--imu-range") examples::parseImuRange(value(), o.dataset_options);
       else if (a == "--params") o.params = value();
       else if (a == "--out") o.out = value();
       else if (a == "--threads") o.threads = std::stoi(value());
@@ -330,7 +333,7 @@ int main(int argc, char** argv) {
       recorded = simulate(o);
       rig = recorded->rig;
     } else {
-      opened = examples::openDataset(o.dataset);
+      opened = examples::openDataset(o.dataset, o.dataset_options);
       rig = datasetRig(o, opened->info());
       for (const auto& w : rig.warnings) std::cerr << "efio_run: warning: " << w << '\n';
     }
@@ -342,7 +345,7 @@ int main(int argc, char** argv) {
     };
     auto source = [&]() -> std::unique_ptr<Source> {
       if (recorded) return slice(std::make_unique<MemorySource>(recorded->info, recorded->all));
-      auto s = slice(opened ? std::move(opened) : examples::openDataset(o.dataset));
+      auto s = slice(opened ? std::move(opened) : examples::openDataset(o.dataset, o.dataset_options));
       const auto& info = s->info();
       for (std::size_t role : {camera::kEventCamera, camera::kStandardCamera}) {
         const auto& c = rig.camera(role).camera;

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "efio/core/error.hpp"
@@ -22,7 +23,23 @@ struct DatasetOptions {
   bool read_events = true;
   bool read_frames = true;
   bool tolerate_disorder = false;
+  double imu_acc_range_g = 0, imu_gyro_range_dps = 0;  ///< IMU full scale where the file does not say (AEDAT 2.0)
 };
+
+/// "--imu-range G,DPS": the IMU's full scale, ±G g and ±DPS °/s.
+inline void parseImuRange(const std::string& v, DatasetOptions& o) {
+  const auto comma = v.find(',');
+  try {
+    if (comma != std::string::npos) {
+      o.imu_acc_range_g = std::stod(v.substr(0, comma));
+      o.imu_gyro_range_dps = std::stod(v.substr(comma + 1));
+    }
+  } catch (const std::exception&) {
+    o.imu_acc_range_g = 0;
+  }
+  if (comma == std::string::npos || !(o.imu_acc_range_g > 0) || !(o.imu_gyro_range_dps > 0))
+    throw ConfigError("--imu-range takes G,DPS: the accelerometer's and the gyroscope's full scale (e.g. 8,1000), not '" + v + "'");
+}
 
 inline std::string fileMagic(const std::filesystem::path& path, std::size_t n) {
   std::ifstream in(path, std::ios::binary);
@@ -52,7 +69,12 @@ inline std::unique_ptr<Source> openDataset(const std::filesystem::path& path, co
       throw FileError(path.string(), "not a dataset: an ECD folder holds events.txt, imu.txt and images.txt");
     return std::make_unique<ecd::EcdSource>(path, pluginOptions<ecd::EcdOptions>(o));
   }
-  if (aedat::AedatSource::detect(path)) return std::make_unique<aedat::AedatSource>(path, pluginOptions<aedat::AedatOptions>(o));
+  if (aedat::AedatSource::detect(path)) {
+    auto options = pluginOptions<aedat::AedatOptions>(o);
+    options.imu_acc_range_g = o.imu_acc_range_g;
+    options.imu_gyro_range_dps = o.imu_gyro_range_dps;
+    return std::make_unique<aedat::AedatSource>(path, options);
+  }
   if (fileMagic(path, 13) == "#ROSBAG V2.0\n") {
 #ifdef EFIO_HAVE_ROSBAG
     return std::make_unique<bag::RosbagSource>(path, pluginOptions<bag::RosbagOptions>(o));

@@ -310,6 +310,54 @@ TEST_CASE("an AEDAT 2.0 file of DAVIS words reads back exactly", "[aedat]") {
              Catch::Contains("cut.aedat: byte ") && Catch::EndsWith("truncated record (the data is not a whole number of 8-byte records)"));
 }
 
+namespace {
+
+// An AEDAT 2.0 file of a DAVIS 240C with `header` lines and one IMU sample: raw acc
+// (0, 0, 4096), gyro (0, 0, 328).
+fs::path aedat2WithImu(const std::string& name, const std::string& header) {
+  std::string f = "#!AER-DAT2.0\r\n# HardwareInterface: DAVIS240C\r\n" + header;
+  const std::int16_t raw[7] = {0, 0, 4096, 300, 0, 0, 328};
+  for (std::uint32_t type = 0; type < 7; ++type) {
+    put<std::uint32_t>(f, 0x80000800u | (type << 28) | (static_cast<std::uint32_t>(static_cast<std::uint16_t>(raw[type])) << 12), true);
+    put<std::int32_t>(f, 200, true);
+  }
+  static const fs::path dir = efio::test::scratchDir("aedat2-imu-scale");  // once: it starts empty
+  const fs::path file = dir / name;
+  writeBytes(file, f);
+  return file;
+}
+
+}  // namespace
+
+TEST_CASE("an AEDAT 2.0 file's IMU full scale comes from jAER's header, or from the user", "[aedat]") {
+  // As jAER writes its preferences (±8 g: 4096 LSB/g; ±1000 °/s: 32.768 LSB per °/s) ...
+  const fs::path prefs = aedat2WithImu("prefs.aedat",
+                                       "# <entry key=\"ImuAccelScale\" value=\"ImuAccelScaleG8\"/>\r\n"
+                                       "# <entry key=\"DAVIS240C.IMU.GyroScale\" value=\"GyroFullScaleDegPerSec1000\"/>\r\n");
+  // ... and as the MPU's registers (full scale select 2 in bits 3-4: ±8 g, ±1000 °/s).
+  const fs::path registers = aedat2WithImu("registers.aedat",
+                                           "# <entry key=\"DAVIS240C.CPLDByte.imu4_ACCEL_CONFIG\" value=\"16\"/>\r\n"
+                                           "# <entry key=\"DAVIS240C.CPLDByte.imu3_GYRO_CONFIG\" value=\"16\"/>\r\n");
+  const fs::path none = aedat2WithImu("none.aedat", "# created by a hand\r\n");
+  efio::aedat::AedatOptions given;
+  given.imu_acc_range_g = 8;
+  given.imu_gyro_range_dps = 1000;
+  for (const auto& [file, options] : {std::pair{prefs, efio::aedat::AedatOptions{}}, {registers, {}}, {none, given}}) {
+    INFO(file);
+    AedatSource s(file, options);
+    const efio::Batch all = efio::readAll(s);
+    REQUIRE(all.imu.size() == 1);
+    CHECK(all.imu[0].acc.z() == Approx(9.81));  // gravity, not the 4.9 m/s² of a ±4 g fallback
+    CHECK(all.imu[0].gyro.z() == Approx(328 / 32.768 * M_PI / 180));
+  }
+  CHECK(errorOf(none) == none.string() +
+                             ": the header does not say the IMU's accelerometer and gyroscope full scale (no ImuAccelScale / "
+                             "ImuGyroScale entry or imu4_ACCEL_CONFIG / imu3_GYRO_CONFIG register); give it with --imu-range G,DPS "
+                             "(e.g. 8,1000 for ±8 g, ±1000 °/s)");
+  const fs::path accel_only = aedat2WithImu("accel-only.aedat", "# <entry key=\"ImuAccelScale\" value=\"ImuAccelScaleG16\"/>\r\n");
+  CHECK_THAT(errorOf(accel_only), Catch::Contains("does not say the IMU's gyroscope full scale"));
+}
+
 // ---- AEDAT 3.1 ----
 
 namespace {

@@ -42,9 +42,31 @@ TEST_CASE("efio_inspect prints counts, times, rates and gaps per stream", "[insp
   INFO(r.output);
   CHECK(r.status == 0);
   CHECK_THAT(r.output, Catch::Contains("imu                   2000      1.000000000      3.299000000"));
-  CHECK_THAT(r.output, Catch::Contains("median period 0.001000000 s, 1 gap(s) > 10x"));
+  CHECK_THAT(r.output, Catch::Contains("median period 0.001000000 s, 1 gap(s) > 0.010000 s"));
   CHECK_THAT(r.output, Catch::Contains("gap of 0.301000 s after t = 1.999000000"));
   CHECK_THAT(r.output, Catch::Contains("frames              absent"));
+  CHECK_THAT(r.output, Catch::Contains("imu mean |acc| 9.81 m/s^2, mean |gyro| 0.000 rad/s"));
+}
+
+TEST_CASE("efio_inspect reports event gaps longer than 10 ms only", "[inspect]") {
+  // Events 1 µs apart, then 26 µs (no gap that matters), then 20 ms (one that does).
+  const auto dir = efio::test::scratchDir("inspect-events");
+  {
+    efio::ecd::EcdWriter w(dir);  // written out when it goes
+    efio::Batch b;
+    efio::Timestamp t = 1'000'000'000;
+    for (int i = 0; i < 3000; ++i) {
+      t += i == 1000 ? 26'000 : i == 2000 ? 20'000'000 : 1'000;
+      b.events.push_back({t, 5, 6, true});
+    }
+    for (int i = 0; i < 100; ++i) b.imu.push_back({1'000'000'000 + i * 1'000'000LL, Eigen::Vector3d(0, 0, 9.81), Eigen::Vector3d::Zero()});
+    w.write(b);
+  }
+  const Run r = inspect(dir.string());
+  INFO(r.output);
+  CHECK(r.status == 0);
+  CHECK_THAT(r.output, Catch::Contains("median period 0.000001000 s, 1 gap(s) > 0.010000 s"));
+  CHECK_THAT(r.output, Catch::Contains("gap of 0.020000 s after t = 1.002025000"));
 }
 
 TEST_CASE("efio_inspect on bad input exits non-zero with one line naming file and line", "[inspect]") {

@@ -6,10 +6,13 @@
 //                              4-6 gyro xyz), value int16 in bits 12-27; 7 words a sample
 //   bit 31 set otherwise:      APS readout: skipped (efio reads frames from 3.1 and 4.0)
 // jAER puts y = 0 at the bottom row; efio's images have it at the top, so y is flipped.
+// The IMU's full scale is in the header, as jAER's preferences (imuScale below).
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdlib>
+#include <optional>
+#include <regex>
 
 #include "reader.hpp"
 
@@ -17,6 +20,35 @@ namespace efio::aedat::detail {
 namespace {
 
 constexpr std::size_t kRecordsPerRead = 8192;
+
+// An MPU-6x50's int16 spans ±R at full scale R: 32768/R LSB per unit, 16384 LSB/g at
+// ±2 g, 131 LSB/(°/s) at ±250 °/s (the datasheet rounds them; jAER's table has 63.5 for
+// ±500 °/s where the datasheet says 65.5).
+double lsbPer(double full_scale) { return 32768.0 / full_scale; }
+
+// The full scale from jAER's header, which holds its preferences as XML entries:
+//   <entry key="ImuAccelScale" value="ImuAccelScaleG8"/>              (also "…IMU.AccelScale")
+//   <entry key="ImuGyroScale" value="GyroFullScaleDegPerSec1000"/>    (also "…IMU.GyroScale")
+// or the MPU's configuration registers, full scale select in bits 3-4 (0-3: ±2/4/8/16 g,
+// ±250/500/1000/2000 °/s): <entry key="CPLDByte.imu4_ACCEL_CONFIG" value="16"/>. A number
+// after the key ("# ImuAccelScale: 4096") is the sensitivity in LSB per g or per °/s.
+std::optional<double> imuScale(const std::string& header, bool accel) {
+  static const std::regex acc_name("ImuAccelScaleG(2|4|8|16)\\b"), gyro_name("GyroFullScaleDegPerSec(250|500|1000|2000)\\b");
+  static const std::regex acc_number("ImuAccelScale[ \\t]*[:=]?[ \\t]*([0-9]+(\\.[0-9]+)?)"),
+      gyro_number("ImuGyroScale[ \\t]*[:=]?[ \\t]*([0-9]+(\\.[0-9]+)?)");
+  static const std::regex acc_register("imu4_ACCEL_CONFIG[^0-9\\n]*([0-9]+)"), gyro_register("imu3_GYRO_CONFIG[^0-9\\n]*([0-9]+)");
+  std::smatch m;
+  // strtod/strtoll, not stod: a header of 400 digits must not throw out_of_range
+  const auto number = [&m] { return std::strtod(m[1].str().c_str(), nullptr); };
+  if (std::regex_search(header, m, accel ? acc_name : gyro_name)) return lsbPer(number());
+  if (std::regex_search(header, m, accel ? acc_number : gyro_number))
+    if (const double v = number(); v > 0 && std::isfinite(v)) return v;
+  if (std::regex_search(header, m, accel ? acc_register : gyro_register)) {
+    const long long select = (std::strtoll(m[1].str().c_str(), nullptr, 10) >> 3) & 3;
+    return lsbPer((accel ? 2.0 : 250.0) * static_cast<double>(1 << select));
+  }
+  return std::nullopt;
+}
 
 class Aedat2Reader final : public Reader {
  public:
@@ -34,8 +66,6 @@ class Aedat2Reader final : public Reader {
       header += line + "\n";
     }
     data_start_ = file_.offset();
-    acc_scale_ = scale(header, "ImuAccelScale", 8192.0);
-    gyro_scale_ = scale(header, "ImuGyroScale", 65.5);
     auto [w, h] = sensorSizeFromName(header);
     if (o.width > 0) {
       w = o.width;
@@ -53,6 +83,18 @@ class Aedat2Reader final : public Reader {
     if ((file_.size() - data_start_) % 8 != 0)
       file_.fail(file_.size() - (file_.size() - data_start_) % 8, "truncated record (the data is not a whole number of 8-byte records)");
     info.has_imu = scanForImu();
+    if (info.has_imu) {
+      const auto acc = o.imu_acc_range_g > 0 ? lsbPer(o.imu_acc_range_g) : imuScale(header, true);
+      const auto gyro = o.imu_gyro_range_dps > 0 ? lsbPer(o.imu_gyro_range_dps) : imuScale(header, false);
+      if (!acc || !gyro) {
+        const std::string which = acc ? "gyroscope" : gyro ? "accelerometer" : "accelerometer and gyroscope";
+        throw FileError(file_.name(), "the header does not say the IMU's " + which +
+                                          " full scale (no ImuAccelScale / ImuGyroScale entry or imu4_ACCEL_CONFIG / "
+                                          "imu3_GYRO_CONFIG register); give it with --imu-range G,DPS (e.g. 8,1000 for ±8 g, ±1000 °/s)");
+      }
+      acc_scale_ = *acc;
+      gyro_scale_ = *gyro;
+    }
   }
 
   bool next(Batch& out) override {
@@ -101,17 +143,6 @@ class Aedat2Reader final : public Reader {
   }
 
  private:
-  // "KEY: 4096", "KEY=4096" or "KEY 4096" in a header line.
-  static double scale(const std::string& header, const std::string& key, double fallback) {
-    const auto at = header.find(key);
-    if (at == std::string::npos) return fallback;
-    const char* p = header.c_str() + at + key.size();
-    while (*p == ' ' || *p == ':' || *p == '=' || *p == '\t') ++p;
-    char* end = nullptr;
-    const double v = std::strtod(p, &end);
-    return end != p && v > 0 && std::isfinite(v) ? v : fallback;
-  }
-
   // jAER's 32-bit µs timestamps wrap every 71.6 minutes (read unsigned: a step back by
   // more than half the range is a wrap).
   std::int64_t unwrap(std::uint32_t ts) {

@@ -24,6 +24,10 @@ struct AedatOptions {
   bool read_events = true;
   bool read_frames = true;
   bool tolerate_disorder = false;  ///< drop and count samples going back in time
+  /// The IMU's full scale (±g, ±°/s) for an AEDAT 2.0 file; 0: from its header, which
+  /// must then say (a file with IMU words and no readable scale is refused).
+  double imu_acc_range_g = 0;
+  double imu_gyro_range_dps = 0;
 };
 
 /// What one file held, beyond the streams (for efio_inspect).
