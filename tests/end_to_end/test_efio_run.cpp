@@ -161,6 +161,11 @@ TEST_CASE("efio_run stops with one clear line on bad input", "[e2e][programs]") 
     CHECK(r.output == "efio_run: --mode must be efi, ei, fi or all, not 'xyz'\n");
   }
   {
+    const Run r = efioRun("--imu-range 8");
+    CHECK(r.status == 1);
+    CHECK(r.output == "efio_run: --imu-range takes G,DPS: the accelerometer's and the gyroscope's full scale (e.g. 8,1000), not '8'\n");
+  }
+  {
     const Run r = efioRun("--dataset " + (dir / "missing").string());
     CHECK(r.status == 1);
     CHECK(r.output == "efio_run: " + (dir / "missing").string() + ": no such file or directory\n");
