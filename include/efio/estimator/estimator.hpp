@@ -267,6 +267,7 @@ class Estimator {
     imu::NavState predicted;
     std::optional<imu::Preintegration> preintegration;
     bool reset = false;  // no IMU link to the previous frame: restart the window here
+    double initial_gyro_bias_sigma = 0;  // rad/s, for a window started after an initialisation (0: the backend's)
     bool restarted = false;  // the first frame of a new gauge
     std::size_t gauge = 0;
     bool keyframe = false;
@@ -476,6 +477,8 @@ class Estimator {
       w.predicted = s;
       w.predicted.t = b.t;
       w.reset = true;
+      w.initial_gyro_bias_sigma = init_gyro_bias_sigma_;
+      init_gyro_bias_sigma_ = 0;  // a later window (after a loss) starts from an estimated bias
       fresh_ = false;
       return;
     }
@@ -658,8 +661,7 @@ class Estimator {
     if (w.reset || !backend_) {
       typename Backend::Params params = p_.backend;
       if constexpr (requires { params.initial_gyro_bias_sigma; })
-        if (init_gyro_bias_sigma_ > 0) params.initial_gyro_bias_sigma = init_gyro_bias_sigma_;
-      init_gyro_bias_sigma_ = 0;  // a later window (after a loss) starts from an estimated bias
+        if (w.initial_gyro_bias_sigma > 0) params.initial_gyro_bias_sigma = w.initial_gyro_bias_sigma;
       backend_ = std::make_unique<Backend>(rig_, params);
     }
     if constexpr (requires { backend_->setSigmaScale(0, 1.0); })
@@ -824,7 +826,7 @@ class Estimator {
   std::map<Timestamp, std::size_t> provisional_frames_;  // frame time → bundle index, before initialisation
   std::optional<std::size_t> adopted_;  // the bundle whose tracks the initialisation handed over
   bool fresh_ = false;                  // state_ comes from initialisation: no IMU link yet
-  double init_gyro_bias_sigma_ = 0;     // rad/s, the initialiser's gyro bias σ for the next window (0: the backend's)
+  double init_gyro_bias_sigma_ = 0;     // rad/s, the initialiser's gyro bias σ for the window it starts (0: the backend's)
   bool restart_pending_ = false;        // judged lost: the next frame starts a new window
   bool reinitialize_ = false;           // given up: the next frame goes to the Initializer
   bool restarted_ = false;              // re-initialised: the next output starts a new gauge
