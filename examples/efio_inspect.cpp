@@ -65,15 +65,16 @@ class StreamStats {
     std::vector<efio::Duration> r = reservoir_;
     std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
     const efio::Duration median = r[r.size() / 2];
+    const efio::Duration gap = std::max(10 * median, min_gap);
     auto heap = longest_;
     std::vector<std::pair<efio::Duration, Timestamp>> gaps;
     while (!heap.empty()) {
-      if (heap.top().first > std::max(10 * median, min_gap)) gaps.push_back(heap.top());
+      if (heap.top().first > gap) gaps.push_back(heap.top());
       heap.pop();
     }
     std::sort(gaps.rbegin(), gaps.rend());
     std::printf("   median period %.9f s, %s%zu gap(s) > %.6f s\n", efio::nsToSeconds(median), gaps.size() == kLongest ? ">=" : "",
-                gaps.size(), efio::nsToSeconds(std::max(10 * median, min_gap)));
+                gaps.size(), efio::nsToSeconds(gap));
     for (std::size_t i = 0; i < std::min<std::size_t>(gaps.size(), 5); ++i)
       std::printf("%-13s   gap of %.6f s after t = %s\n", "", efio::nsToSeconds(gaps[i].first),
                   efio::io::formatSeconds(gaps[i].second).c_str());
