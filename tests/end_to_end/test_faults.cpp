@@ -100,7 +100,7 @@ TEST_CASE("the estimator survives faults in its input", "[e2e][faults]") {
   SECTION("frames all black for 3 s: the events carry the estimate") {
     Recorded r = base;
     for (auto& f : r.all.frames)
-      if (inside(f.t, 3.0, 6.0)) f.image.setTo(0);
+      if (inside(f.t, 3.0, 6.0)) f.image = cv::Mat::zeros(f.image.size(), f.image.type());  // not setTo: the pixels are shared with base
     const auto result = runOn<estimator::EventsFramesImu>(r);
     survives(result, end);
     const double e = meanErrorPercent(result);
