@@ -1,6 +1,7 @@
 // efio_run as a user runs it: the files it writes, and its errors.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -73,6 +74,30 @@ TEST_CASE("efio_run on the built-in sequence writes every report file, consisten
   CHECK(poses + 2 >= trajectory.size());
   CHECK(slurp(d / "timing.json").find("\"frames\": " + std::to_string(trajectory.size()) + ",") != std::string::npos);
   CHECK(slurp(d / "eval_cfg.yaml").find("align_type: se3") != std::string::npos);
+  // diagnostics.csv: a row per pose; its velocity is the trajectory's (the camera's
+  // differs from the body's by the lever arm's cm/s, not by the tenths a wrong frame or
+  // unit would give).
+  std::istringstream csv(slurp(d / "diagnostics.csv"));
+  std::string header, row;
+  std::getline(csv, header);
+  CHECK(header.ends_with(",imu_chi2,vx,vy,vz,bgx,bgy,bgz,bax,bay,baz"));
+  std::vector<Eigen::Vector3d> v;
+  while (std::getline(csv, row)) {
+    std::vector<std::string> f;
+    for (std::istringstream cells(row); std::getline(cells, f.emplace_back(), ',');) {}
+    f.pop_back();
+    REQUIRE(f.size() >= 9);
+    v.emplace_back(std::stod(f[f.size() - 9]), std::stod(f[f.size() - 8]), std::stod(f[f.size() - 7]));
+  }
+  REQUIRE(v.size() == trajectory.size());
+  std::vector<double> off;
+  for (std::size_t k = 1; k + 1 < v.size(); ++k) {
+    const double dt = efio::nsToSeconds(trajectory[k + 1].t - trajectory[k - 1].t);
+    off.push_back((v[k] - (trajectory[k + 1].pose.translation() - trajectory[k - 1].pose.translation()) / dt).norm());
+  }
+  std::nth_element(off.begin(), off.begin() + off.size() / 2, off.end());
+  INFO("median |v - dp/dt| " << off[off.size() / 2] << " m/s");
+  CHECK(off[off.size() / 2] < 0.1);  // measured 0.03
   // efio_eval on the files efio_run wrote gives efio_run's numbers.
   const Run e = efio::test::runProgram(EFIO_EVAL_BIN, (d / "stamped_groundtruth.txt").string() + " " + (d / "trajectory.txt").string());
   INFO(e.output);

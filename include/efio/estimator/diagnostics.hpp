@@ -2,7 +2,7 @@
 // Per-frame diagnostics of a run as CSV, one row per output: what each sensor tracked,
 // how well it agreed with the IMU prediction and the optimisation, its weight, which
 // sensor was the main one, the still/hold priors, the usable frame area, the event rate
-// and the IMU consistency. A run that goes wrong shows here which sensor failed and when.
+// and the IMU consistency, the velocity and the IMU biases. A run that goes wrong shows here which sensor failed and when.
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -19,7 +19,7 @@ inline const char* diagnosticsHeader() {
   return "t,status,gauge,main,keyframe,still,hold,hover_px,landmarks,"
          "ev_tracks,ev_persistent,ev_agreeing,ev_prediction_px,ev_residuals,ev_outliers,ev_rms_px,ev_sigma_scale,"
          "fr_tracks,fr_persistent,fr_agreeing,fr_prediction_px,fr_residuals,fr_outliers,fr_rms_px,fr_sigma_scale,"
-         "fr_usable,event_rate,imu_chi2";
+         "fr_usable,event_rate,imu_chi2,vx,vy,vz,bgx,bgy,bgz,bax,bay,baz";
 }
 
 inline void writeDiagnostics(const std::string& path, const std::vector<Output>& outputs) {
@@ -41,7 +41,10 @@ inline void writeDiagnostics(const std::string& path, const std::vector<Output>&
       number(s.rms_px) << ',' << s.sigma_scale;
     }
     out << ',' << o.sensors[SensorHealth::kFrames].usable << ',' << o.event_rate << ',';
-    number(o.imu_chi2 >= 0 ? o.imu_chi2 : std::nan("")) << '\n';
+    number(o.imu_chi2 >= 0 ? o.imu_chi2 : std::nan(""));
+    for (const auto* v : {&o.v_W, &o.bias.gyro, &o.bias.acc})
+      for (int i = 0; i < 3; ++i) out << ',' << (*v)[i];
+    out << '\n';
   }
 }
 
