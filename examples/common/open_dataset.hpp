@@ -58,6 +58,10 @@ PluginOptions pluginOptions(const DatasetOptions& o) {
   p.read_events = o.read_events;
   p.read_frames = o.read_frames;
   p.tolerate_disorder = o.tolerate_disorder;
+  if constexpr (requires { p.imu_acc_range_g; }) {
+    p.imu_acc_range_g = o.imu_acc_range_g;
+    p.imu_gyro_range_dps = o.imu_gyro_range_dps;
+  }
   return p;
 }
 
@@ -69,12 +73,7 @@ inline std::unique_ptr<Source> openDataset(const std::filesystem::path& path, co
       throw FileError(path.string(), "not a dataset: an ECD folder holds events.txt, imu.txt and images.txt");
     return std::make_unique<ecd::EcdSource>(path, pluginOptions<ecd::EcdOptions>(o));
   }
-  if (aedat::AedatSource::detect(path)) {
-    auto options = pluginOptions<aedat::AedatOptions>(o);
-    options.imu_acc_range_g = o.imu_acc_range_g;
-    options.imu_gyro_range_dps = o.imu_gyro_range_dps;
-    return std::make_unique<aedat::AedatSource>(path, options);
-  }
+  if (aedat::AedatSource::detect(path)) return std::make_unique<aedat::AedatSource>(path, pluginOptions<aedat::AedatOptions>(o));
   if (fileMagic(path, 13) == "#ROSBAG V2.0\n") {
 #ifdef EFIO_HAVE_ROSBAG
     return std::make_unique<bag::RosbagSource>(path, pluginOptions<bag::RosbagOptions>(o));

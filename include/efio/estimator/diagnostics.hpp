@@ -1,8 +1,9 @@
 #pragma once
 // Per-frame diagnostics of a run as CSV, one row per output: what each sensor tracked,
 // how well it agreed with the IMU prediction and the optimisation, its weight, which
-// sensor was the main one, the still/hold priors, the usable frame area, the event rate
-// and the IMU consistency, the velocity and the IMU biases. A run that goes wrong shows here which sensor failed and when.
+// sensor was the main one, the still/hold priors, the usable frame area, the event rate,
+// the IMU consistency, the velocity and the IMU biases. A run that goes wrong shows here
+// which sensor failed and when.
 #include <cmath>
 #include <fstream>
 #include <iomanip>
