@@ -1,13 +1,16 @@
 // Faults the estimator must survive, each applied to the same simulated sequence (8 s of the
 // poster, hand-held 6-DoF motion after 1.5 s still): gaps in every stream, an IMU dropout,
-// black frames, a burst of events, corrupt IMU samples. In each case: no crash, no
-// non-finite pose, and estimates go on to the end (re-initialising when it must, and
-// counting it); where the estimator can ride the fault out, accuracy is checked too.
+// black frames, a burst of events, a kidnap, an offset accelerometer, corrupt IMU samples.
+// In each case: no crash, no non-finite pose, and estimates go on to the end
+// (re-initialising when it must, and counting it); where the estimator can ride the fault
+// out, accuracy is checked too.
 #include "efio/estimator/run.hpp"
 #undef CHECK  // glog's CHECK, from Ceres
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <iterator>
 #include <random>
 
 #include "efio/core/memory_source.hpp"
@@ -98,9 +101,11 @@ TEST_CASE("the estimator survives faults in its input", "[e2e][faults]") {
   }
 
   SECTION("frames all black for 3 s: the events carry the estimate") {
+    // New images: a copy of a cv::Mat shares its pixels with base, and writing into them
+    // (setTo, or assigning a MatExpr such as Mat::zeros) would blacken every later section.
     Recorded r = base;
     for (auto& f : r.all.frames)
-      if (inside(f.t, 3.0, 6.0)) f.image = cv::Mat::zeros(f.image.size(), f.image.type());  // not setTo: the pixels are shared with base
+      if (inside(f.t, 3.0, 6.0)) f.image = cv::Mat(f.image.size(), f.image.type(), cv::Scalar(0));
     const auto result = runOn<estimator::EventsFramesImu>(r);
     survives(result, end);
     const double e = meanErrorPercent(result);
@@ -159,6 +164,39 @@ TEST_CASE("the estimator survives faults in its input", "[e2e][faults]") {
     CHECK(after < 1.0);
     CHECK(old_gauge_after_seam == 0);
     CHECK(m.mean_position_error_percent < 0.5);
+  }
+
+  SECTION("an accelerometer off by 3 m/s^2 for 1.5 s: lost, lost again, then a new gauge") {
+    // No gap and nothing non-finite: the IMU just stops agreeing with the tracks, and the
+    // window follows it (no IMU residual shows it) while the frontends drop every landmark
+    // that no longer reprojects. The estimate disowns its landmarks: lost. The restart from
+    // the last healthy estimate carries the same wrong IMU and is lost again within
+    // relost_window, so the Initializer starts a new gauge, once the IMU agrees again.
+    Recorded r = base;
+    for (auto& s : r.all.imu)
+      if (inside(s.t, 4.0, 5.5)) s.acc.x() += 3.0;
+    const auto result = runOn<estimator::EventsFramesImu>(r);
+    survives(result, end);
+    std::size_t lost = 0;
+    double first_lost = 0;
+    for (const auto& o : result.outputs)
+      if (o.status == estimator::TrackingStatus::Lost && !lost++) first_lost = nsToSeconds(o.t) - 4.0;
+    INFO(lost << " lost, the first " << first_lost << " s into the fault; " << result.new_gauges.size() << " new gauges");
+    REQUIRE(result.new_gauges.size() == 1);
+    const Timestamp gauge = result.new_gauges.front();
+    const double restart = nsToSeconds(gauge) - 5.5;
+    // The new gauge, on its own: as accurate as a run that began there.
+    Trajectory after;
+    std::copy_if(result.estimate.begin(), result.estimate.end(), std::back_inserter(after), [&](const auto& e) { return e.t >= gauge; });
+    const auto m = eval::evaluate(result.ground_truth, after);
+    INFO(lost << " lost, the first " << first_lost << " s into the fault; a new gauge " << restart
+              << " s after it, then a mean position error of " << m.mean_position_error_percent << " % of " << m.distance << " m");
+    CHECK(lost >= 2);
+    CHECK(result.stats.lost == lost);
+    CHECK(first_lost < 0.6);
+    CHECK(restart < 1.0);
+    CHECK(result.outputs.back().gauge == 1);
+    CHECK(m.mean_position_error_percent < 1.0);  // over the 1.6 s left (measured 0.48 %)
   }
 
   SECTION("NaN and absurd IMU samples are rejected and counted, not integrated") {

@@ -210,3 +210,46 @@ TEST_CASE("a new view: every sensor's tracks end at once, on consecutive fresh f
   CHECK(frames_only.newView(false, true));
   CHECK_FALSE(frames_only.newView(true, true));  // with events in the configuration, they must confirm
 }
+
+TEST_CASE("the estimate disowns its landmarks: tracks go on but hardly any agrees, after most did", "[estimator][health]") {
+  // One frame of each sensor: 40 tracks, the first `agree` of them on their landmarks, the
+  // others 10 px off.
+  const auto frame = [](SensorHealth& health, std::size_t k, int events_agree, int frames_agree, bool with_frames = true) {
+    health.beginFrame();
+    for (int s = 0; s < 2; ++s) {
+      if (s == SensorHealth::kFrames && !with_frames) continue;
+      FakeFrontend f;
+      const int agree = s == SensorHealth::kEvents ? events_agree : frames_agree;
+      for (int i = 0; i < 40; ++i)
+        f.add(k, Eigen::Vector2f(20.0f + 5.0f * static_cast<float>(i), 90.0f), i < agree ? 0.0 : 10.0);
+      health.observeTracks(s, f, k, efio::SE3());
+    }
+    return health.disowned(true, with_frames);
+  };
+  const SensorHealthParams p;  // lost_frames 8, lost_agreeing_fraction 0.2 (8 of 40; 16 of 40 had agreed)
+  SensorHealth health;
+  std::size_t k = 0;
+  for (; k < 5; ++k) CHECK_FALSE(frame(health, k, 30, 30));
+  for (std::size_t bad = 1; bad < p.lost_frames; ++bad, ++k) CHECK_FALSE(frame(health, k, 7, 5));
+  CHECK(frame(health, k++, 7, 5));  // the 8th frame in a row with under 8 of 40 agreeing
+  CHECK(frame(health, k++, 0, 0));
+  CHECK_FALSE(frame(health, k++, 8, 0));  // 8 of the events agree again
+
+  SensorHealth one_bad;  // the frames disagree, the events hold: the frames are weighted down, not lost
+  for (std::size_t i = 0; i < 5; ++i) frame(one_bad, i, 30, 30);
+  for (std::size_t i = 5; i < 20; ++i) CHECK_FALSE(frame(one_bad, i, 30, 0));
+
+  SensorHealth never;  // never had landmarks that agreed (a start without parallax): no verdict
+  for (std::size_t i = 0; i < 20; ++i) CHECK_FALSE(frame(never, i, 0, 0));
+
+  SensorHealth late;  // the landmarks went away longer than lost_frames before the streak
+  for (std::size_t i = 0; i < 5; ++i) frame(late, i, 30, 30);
+  for (std::size_t i = 5; i < 5 + p.lost_frames + 1; ++i) frame(late, i, 12, 12);  // between the two fractions
+  for (std::size_t i = 0; i < 20; ++i) CHECK_FALSE(frame(late, 20 + i, 0, 0));
+
+  // A configuration with one sensor is never judged so: it disagrees as much when it
+  // degrades (events in the dark) as when the IMU is wrong.
+  SensorHealth events_only;
+  for (std::size_t i = 0; i < 5; ++i) frame(events_only, i, 30, 0, false);
+  for (std::size_t i = 5; i < 20; ++i) CHECK_FALSE(frame(events_only, i, 2, 0, false));
+}

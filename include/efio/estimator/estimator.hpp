@@ -279,6 +279,7 @@ class Estimator {
     int main_sensor = SensorHealth::kFrames;
     double event_rate = 0;
     double hover_px = std::nan("");
+    bool disowned = false;  // SensorHealth::disowned
     StageTimes times;
   };
   struct Result {
@@ -289,6 +290,7 @@ class Estimator {
     imu::NavState state;
     bool diverged = false;  // the window restarted: the frontends' tracks belong to the old one
     bool failed = false;    // the optimisation diverged: the estimate starts over
+    bool disowned = false;  // Work::disowned
   };
 
   // Events kept: enough for any N-event window and the 20 ms of the no-motion detector
@@ -557,6 +559,7 @@ class Estimator {
     if (events_frontend_) w.tracks_events = events_frontend_->tracks().size();
     if (frames_frontend_) w.tracks_frames = frames_frontend_->tracks().size();
     main_ = health_.chooseMain(C::use_events, C::use_frames);
+    w.disowned = health_.disowned(C::use_events, C::use_frames);
     for (int s = 0; s < 2; ++s) {
       w.sensors[static_cast<std::size_t>(s)] = health_.sensor(s);
       w.sigma_scale[static_cast<std::size_t>(s)] = health_.sensor(s).sigma_scale;
@@ -678,6 +681,7 @@ class Estimator {
     const backend::OptimizationReport report = backend_->optimize();
     Result r;
     r.report = report;
+    r.disowned = w.disowned;
     auto s = backend_->state(w.index);
     if (!report.usable || !s || !sane(*s)) {  // diverged: start over (finish() reports the best guess)
       r.output.status = TrackingStatus::Lost;
@@ -759,7 +763,7 @@ class Estimator {
   // landmarks for the frontends.
   Output finish(Result r) {
     Output& o = r.output;
-    const Verdict verdict = r.diverged ? Verdict::Healthy : health_.afterOptimization(r.report, o.still || o.hold);
+    const Verdict verdict = r.diverged ? Verdict::Healthy : health_.afterOptimization(r.report, o.still || o.hold, r.disowned);
     if (verdict == Verdict::Blind && o.status == TrackingStatus::Tracking) o.status = TrackingStatus::ImuOnly;
     const bool relost = verdict == Verdict::Lost && last_lost_ && o.t - *last_lost_ < p_.relost_window;
     if (r.failed || relost) {

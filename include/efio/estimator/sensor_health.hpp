@@ -9,7 +9,8 @@
 // better one, so each frame the sensor whose tracks agree with the IMU prediction is
 // trusted, and one whose tracks disagree is weighted down before it can pull the estimate.
 // The estimate itself is lost when the optimisation cannot reconcile the IMU with what it
-// sees: the IMU residuals of the newest frames stay far beyond their noise.
+// sees: the IMU residuals of the newest frames stay far beyond their noise, or the tracks
+// go on while hardly any agrees with the estimate's landmarks any more.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -52,6 +53,19 @@ struct SensorHealthParams {
   /// `lost_frames` frames beyond `lost_imu_chi2`.
   double lost_imu_chi2 = 150.0;
   std::size_t lost_frames = 8;
+  /// Lost too when the tracks go on but the estimate disowns its landmarks: for
+  /// `lost_frames` frames in a row, both sensors tracked with at least
+  /// `new_view_min_tracks` tracks each, fewer than `lost_agreeing_fraction` of them agreeing
+  /// with the prediction, and twice that fraction at most `lost_frames` frames before
+  /// (landmarks it had, not a scene without any), on a frame with no still or hold prior
+  /// (a hover's landmarks are not judged). A wrong IMU (a stuck or offset accelerometer)
+  /// leaves no IMU residual to see: the window follows it, and the frontends drop every
+  /// landmark that no longer reprojects, frame after frame (the few triangulated again
+  /// from the wrong poses agree for a frame or two). It takes two witnesses: one sensor
+  /// alone disagrees as much when it degrades (events + IMU in the dark, or with weak
+  /// contrast, were judged lost and restarted, 0.55 % -> 3.3 %), so a configuration with
+  /// one sensor is never judged this way.
+  double lost_agreeing_fraction = 0.2;
   /// Blind: fewer than `min_visual` visual residuals of the newest frame kept in the
   /// optimisation (the older frames' stay in the window), for longer than
   /// `max_blind_frames` frames in a row: the IMU alone carries the estimate.
@@ -161,6 +175,23 @@ class SensorHealth {
     return judged;
   }
 
+  /// Whether the estimate has disowned its landmarks (see lost_agreeing_fraction). Call once per
+  /// frame, after the sensors' tracks.
+  bool disowned(bool has_events, bool has_frames) {
+    if (!has_events || !has_frames) return false;
+    bool all = true;
+    for (int i = 0; i < 2; ++i) {
+      const SensorState& s = sensors_[static_cast<std::size_t>(i)];
+      Disowning& d = disowning_[static_cast<std::size_t>(i)];
+      const double agreeing = static_cast<double>(s.agreeing), tracks = static_cast<double>(s.tracks);
+      const bool bad = s.tracked && s.tracks >= p_.new_view_min_tracks && agreeing < p_.lost_agreeing_fraction * tracks;
+      d.frames = bad ? d.frames + 1 : 0;
+      d.since_landmarks = s.tracked && agreeing >= 2 * p_.lost_agreeing_fraction * tracks ? 0 : d.since_landmarks + 1;
+      all = all && d.frames >= p_.lost_frames && d.since_landmarks <= d.frames + p_.lost_frames;
+    }
+    return all;
+  }
+
   /// The main sensor for this frame among those the estimator has (see main_min_score).
   int chooseMain(bool has_events, bool has_frames) {
     if (!has_events) return main_ = kFrames;
@@ -183,7 +214,9 @@ class SensorHealth {
   /// After the optimisation: whether the estimate is lost or blind.
   /// `held`: a still or hold prior constrained the frame (a still or hovering camera sees
   /// no parallax and has no landmarks, yet is not blind).
-  Verdict afterOptimization(const backend::OptimizationReport& r, bool held = false) {
+  /// `disowned`: the frame's disowned() verdict.
+  Verdict afterOptimization(const backend::OptimizationReport& r, bool held = false, bool disowned = false) {
+    if (disowned && !held) return Verdict::Lost;
     blind_ = r.newest[0] + r.newest[1] < p_.min_visual && !held ? blind_ + 1 : 0;
     if (r.imu_chi2 >= 0) recent_chi2_.push_back(r.imu_chi2);
     while (recent_chi2_.size() > p_.lost_frames) recent_chi2_.pop_front();
@@ -198,6 +231,7 @@ class SensorHealth {
   void restart() {
     recent_chi2_.clear();
     last_ = {};
+    disowning_ = {};
   }
 
   const SensorState& sensor(int s) const { return sensors_[static_cast<std::size_t>(s)]; }
@@ -215,6 +249,11 @@ class SensorHealth {
     Timestamp t = 0;
   };
   std::array<Last, 2> last_{};
+  struct Disowning {
+    std::size_t frames = 0;  // in a row with tracks but hardly any agreeing
+    std::size_t since_landmarks = std::numeric_limits<std::size_t>::max() / 2;  // frames since enough agreed
+  };
+  std::array<Disowning, 2> disowning_{};
 };
 
 }  // namespace efio::estimator
