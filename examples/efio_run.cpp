@@ -4,6 +4,7 @@
 //            [--params FILE.yaml] [--out DIR] [--threads N] [--print-params]
 //   efio_run --live davis --calib FILE [--serial S] [--mode efi|ei|fi]   (Ctrl-C stops)
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -12,6 +13,8 @@
 #include <iostream>
 #include <optional>
 #include <sstream>
+
+#include <opencv2/core/utility.hpp>
 
 #include "common/open_dataset.hpp"
 #include "common/plot.hpp"
@@ -77,7 +80,13 @@ struct ModeReport {
   std::string mode;
   estimator::RunResult run;
   std::optional<eval::Metrics> metrics;
+  double run_seconds = 0;      // estimator::run as a whole: reading and synchronising the data too
+  double outputs_seconds = 0;  // the evaluation, the files and the pictures
 };
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 // `sensor`: the data's sensor size, the size of a calib.txt (which has none) when known.
 camera::Rig datasetRig(const Options& o, const SourceInfo& sensor) {
@@ -131,7 +140,9 @@ ModeReport runMode(Source& source, const camera::Rig& rig, const Options& o, dou
       std::printf("%.9f %.6f %.6f %.6f %.6f %.6f %.6f %.6f\n", nsToSeconds(x.t), p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w());
       std::fflush(stdout);
     };
+  const auto t0 = std::chrono::steady_clock::now();
   ModeReport r{C::name, estimator::run<C>(source, rig, p, ro), std::nullopt};
+  r.run_seconds = secondsSince(t0);
   progress.finish();
   if (!r.run.ground_truth.empty() && r.run.estimate.size() >= 2) {
     try {
@@ -255,9 +266,28 @@ void printTable(const std::vector<ModeReport>& reports) {
   }
 }
 
+// The real-time factors as a user times them: the whole process, and each mode with the
+// reading of its data and its outputs (the table's "x RT" is the estimator alone).
+void printTiming(const std::vector<ModeReport>& reports, double process_seconds) {
+  double data = 0, estimator = 0, run = 0, outputs = 0;
+  std::printf("\n%-5s %12s %12s %12s %12s %10s\n", "mode", "estimator", "reading", "outputs", "mode total", "mode x RT");
+  for (const auto& r : reports) {
+    const double total = r.run_seconds + r.outputs_seconds;
+    std::printf("%-5s %11.2fs %11.2fs %11.2fs %11.2fs %10.1f\n", r.mode.c_str(), r.run.wall_seconds,
+                std::max(0.0, r.run_seconds - r.run.wall_seconds), r.outputs_seconds, total, r.run.data_seconds / std::max(1e-9, total));
+    data += r.run.data_seconds, estimator += r.run.wall_seconds, run += r.run_seconds, outputs += r.outputs_seconds;
+  }
+  std::printf("process: %.2f s for %.1f s of data in %zu mode(s), %.1fx real time per mode (estimator %.2f s, reading %.2f s, "
+              "outputs %.2f s, opening or simulating the data %.2f s)\n",
+              process_seconds, reports.empty() ? 0.0 : data / static_cast<double>(reports.size()), reports.size(),
+              data / std::max(1e-9, process_seconds), estimator, std::max(0.0, run - estimator), outputs,
+              std::max(0.0, process_seconds - run - outputs));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  const auto start = std::chrono::steady_clock::now();
   try {
     Options o;
     for (int i = 1; i < argc; ++i) {
@@ -310,6 +340,9 @@ int main(int argc, char** argv) {
     if (o.mode != "all" && o.mode != "efi" && o.mode != "ei" && o.mode != "fi")
       throw ConfigError("--mode must be efi, ei, fi or all, not '" + o.mode + "'");
     if (o.threads < 1 || o.threads > 2) throw ConfigError("--threads must be 1 or 2");
+    // OpenCV's own worker threads (TBB) would split each KLT call, and spin between calls:
+    // more CPU for no gain on the small images here, and not the one thread asked for.
+    cv::setNumThreads(0);
     if (!o.params.empty()) {  // fail before any work on a bad parameter file
       estimator::Params<estimator::EventsFramesImu> p;
       estimator::applyParams(o.params, p);
@@ -370,12 +403,15 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "efio_run: mode %s: %s at t = %.3f s\n", C::name, stats.init_message.c_str(), nsToSeconds(*stats.initialized_at));
       if (!reports.back().metrics && reports.back().run.ground_truth.empty())
         std::cerr << "efio_run: " << s->info().name << " has no ground truth: trajectory written, metrics omitted\n";
+      const auto t0 = std::chrono::steady_clock::now();
       writeOutputs(reports.back(), fs::path(o.out) / C::name);
+      reports.back().outputs_seconds = secondsSince(t0);
     };
     if (o.mode == "all" || o.mode == "efi") one.template operator()<estimator::EventsFramesImu>();
     if (o.mode == "all" || o.mode == "ei") one.template operator()<estimator::EventsImu>();
     if (o.mode == "all" || o.mode == "fi") one.template operator()<estimator::FramesImu>();
     printTable(reports);
+    printTiming(reports, secondsSince(start));
     std::printf("\noutputs in %s/<mode>/\n", o.out.c_str());
     return 0;
   } catch (const std::exception& e) {
