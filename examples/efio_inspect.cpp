@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "common/allocator.hpp"
 #include "common/open_dataset.hpp"
 #include "efio/io/parse.hpp"
 
@@ -100,6 +101,7 @@ int usage(int code) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  efio::examples::keepFreedMemory();
   std::string path;
   efio::examples::DatasetOptions options;
   for (int i = 1; i < argc; ++i) {

@@ -16,6 +16,7 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "common/allocator.hpp"
 #include "common/open_dataset.hpp"
 #include "common/plot.hpp"
 #include "common/progress.hpp"
@@ -287,6 +288,7 @@ void printTiming(const std::vector<ModeReport>& reports, double process_seconds)
 }  // namespace
 
 int main(int argc, char** argv) {
+  efio::examples::keepFreedMemory();
   const auto start = std::chrono::steady_clock::now();
   try {
     Options o;
