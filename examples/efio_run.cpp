@@ -21,6 +21,7 @@
 #include "common/plot.hpp"
 #include "common/progress.hpp"
 #include "efio/core/memory_source.hpp"
+#include "efio/core/prefetch_source.hpp"
 #include "efio/core/slice_source.hpp"
 #include "efio/estimator/diagnostics.hpp"
 #include "efio/estimator/params_io.hpp"
@@ -49,7 +50,8 @@ const char* kUsage = R"(usage: efio_run [options]
   --imu-range G,DPS  the IMU's full scale, e.g. 8,1000 (an AEDAT 2.0 file whose header does not say)
   --params FILE      YAML overrides of estimator parameters (see --print-params)
   --out DIR          output folder (default: efio_out)
-  --threads N        1: deterministic single thread (default); 2: backend on its own thread
+  --threads N        1: deterministic single thread (default); 2: backend on its own thread,
+                     and a recording read ahead on another
   --start T          run on the data from T s after its first measurement (a start in motion)
   --duration D       and for D s only (default: to the end)
   --sim-duration S   length of the built-in sequence in seconds (default 10)
@@ -381,6 +383,9 @@ int main(int argc, char** argv) {
     auto source = [&]() -> std::unique_ptr<Source> {
       if (recorded) return slice(std::make_unique<MemorySource>(recorded->info, recorded->all));
       auto s = slice(opened ? std::move(opened) : examples::openDataset(o.dataset, o.dataset_options));
+      // With two threads a recording is read on a third, ahead of the estimator (a live
+      // camera has its own reader).
+      if (o.threads > 1 && o.live.empty()) s = std::make_unique<PrefetchSource>(std::move(s));
       const auto& info = s->info();
       for (std::size_t role : {camera::kEventCamera, camera::kStandardCamera}) {
         const auto& c = rig.camera(role).camera;

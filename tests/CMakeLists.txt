@@ -14,6 +14,7 @@ add_executable(efio_unit_tests
   io/test_calibration.cpp
   io/test_trajectory.cpp
   core/test_synchronizer.cpp
+  core/test_prefetch_source.cpp
   events/test_windows_depth.cpp
   imu/test_preintegration.cpp
   imu/test_propagation.cpp
