@@ -2,11 +2,13 @@
 // Opens a recorded dataset as a Source, telling the format from the path: an ECD folder,
 // an AEDAT 2.0 / 3.1 / 4.0 file (first line "#!AER-DAT..."), or a ROS bag (a file
 // starting with "#ROSBAG V2.0", when efio was built with the rosbag plugin).
+#include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include "efio/core/error.hpp"
 #include "efio/core/source.hpp"
@@ -28,17 +30,18 @@ struct DatasetOptions {
 
 /// "--imu-range G,DPS": the IMU's full scale, ±G g and ±DPS °/s.
 inline void parseImuRange(const std::string& v, DatasetOptions& o) {
+  // Both numbers whole ("8x,1000" is refused, not read as 8).
+  const auto number = [](std::string_view text, double& out) {
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), out);
+    return ec == std::errc() && end == text.data() + text.size() && out > 0;
+  };
   const auto comma = v.find(',');
-  try {
-    if (comma != std::string::npos) {
-      o.imu_acc_range_g = std::stod(v.substr(0, comma));
-      o.imu_gyro_range_dps = std::stod(v.substr(comma + 1));
-    }
-  } catch (const std::exception&) {
-    o.imu_acc_range_g = 0;
-  }
-  if (comma == std::string::npos || !(o.imu_acc_range_g > 0) || !(o.imu_gyro_range_dps > 0))
+  double g = 0, dps = 0;
+  if (comma == std::string::npos || !number(std::string_view(v).substr(0, comma), g) ||
+      !number(std::string_view(v).substr(comma + 1), dps))
     throw ConfigError("--imu-range takes G,DPS: the accelerometer's and the gyroscope's full scale (e.g. 8,1000), not '" + v + "'");
+  o.imu_acc_range_g = g;
+  o.imu_gyro_range_dps = dps;
 }
 
 inline std::string fileMagic(const std::filesystem::path& path, std::size_t n) {

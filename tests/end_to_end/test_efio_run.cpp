@@ -197,10 +197,11 @@ TEST_CASE("efio_run stops with one clear line on bad input", "[e2e][programs]") 
     CHECK(r.status == 1);
     CHECK(r.output == "efio_run: --mode must be efi, ei, fi or all, not 'xyz'\n");
   }
-  {
-    const Run r = efioRun("--imu-range 8");
+  for (const char* range : {"8", "8x,1000", "8,1000dps", "8,-1000", ",1000"}) {
+    const Run r = efioRun(std::string("--imu-range ") + range);
     CHECK(r.status == 1);
-    CHECK(r.output == "efio_run: --imu-range takes G,DPS: the accelerometer's and the gyroscope's full scale (e.g. 8,1000), not '8'\n");
+    CHECK(r.output == std::string("efio_run: --imu-range takes G,DPS: the accelerometer's and the gyroscope's full scale (e.g. "
+                                  "8,1000), not '") + range + "'\n");
   }
   {
     const Run r = efioRun("--dataset " + (dir / "missing").string());
