@@ -17,6 +17,8 @@
 #include "efio/estimator/run.hpp"
 #include "efio/plugins/sim/simulator.hpp"
 
+#include "../examples/common/process.hpp"
+
 using namespace efio;
 
 namespace {
@@ -86,6 +88,7 @@ class LoopSource final : public Source {
 }  // namespace
 
 int main(int argc, char** argv) {
+  efio::examples::setUpProcess();
   double minutes = 10, length = 20;
   std::string motion = "hover";
   for (int i = 1; i + 1 < argc; i += 2) {

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "common/allocator.hpp"
+#include "common/process.hpp"
 #include "common/open_dataset.hpp"
 #include "efio/io/parse.hpp"
 
@@ -101,7 +101,7 @@ int usage(int code) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  efio::examples::keepFreedMemory();
+  efio::examples::setUpProcess();
   std::string path;
   efio::examples::DatasetOptions options;
   for (int i = 1; i < argc; ++i) {

@@ -14,9 +14,7 @@
 #include <optional>
 #include <sstream>
 
-#include <opencv2/core/utility.hpp>
-
-#include "common/allocator.hpp"
+#include "common/process.hpp"
 #include "common/open_dataset.hpp"
 #include "common/plot.hpp"
 #include "common/progress.hpp"
@@ -290,7 +288,7 @@ void printTiming(const std::vector<ModeReport>& reports, double process_seconds)
 }  // namespace
 
 int main(int argc, char** argv) {
-  efio::examples::keepFreedMemory();
+  efio::examples::setUpProcess();
   const auto start = std::chrono::steady_clock::now();
   try {
     Options o;
@@ -344,9 +342,6 @@ int main(int argc, char** argv) {
     if (o.mode != "all" && o.mode != "efi" && o.mode != "ei" && o.mode != "fi")
       throw ConfigError("--mode must be efi, ei, fi or all, not '" + o.mode + "'");
     if (o.threads < 1 || o.threads > 2) throw ConfigError("--threads must be 1 or 2");
-    // OpenCV's own worker threads (TBB) would split each KLT call, and spin between calls:
-    // more CPU for no gain on the small images here, and not the one thread asked for.
-    cv::setNumThreads(0);
     if (!o.params.empty()) {  // fail before any work on a bad parameter file
       estimator::Params<estimator::EventsFramesImu> p;
       estimator::applyParams(o.params, p);

@@ -15,7 +15,7 @@
 #include <sstream>
 #include <thread>
 
-#include "common/allocator.hpp"
+#include "common/process.hpp"
 #include "efio/core/memory_source.hpp"
 #include "efio/core/slice_source.hpp"
 #include "efio/estimator/params_io.hpp"
@@ -170,7 +170,7 @@ const char* metricName(sim::SuiteMetric m) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  efio::examples::keepFreedMemory();
+  efio::examples::setUpProcess();
   double duration = 12;
   unsigned seeds = 1;
   std::vector<std::string> only;
