@@ -18,6 +18,22 @@ namespace {
 
 using efio::Timestamp;
 
+#if defined(EFIO_HAVE_ROSBAG) || defined(EFIO_HAVE_ROSBAG2)
+// The topics a ROS bag was read from, and what its event packets held.
+void printBag(const efio::bag::Topics& t, const efio::bag::PacketCounts& p) {
+  std::printf("topics: events '%s', imu '%s', image '%s', pose '%s'\n", t.events.c_str(), t.imu.c_str(), t.image.c_str(),
+              t.pose.c_str());
+  if (p.packets == 0) return;
+  std::printf("event packets %llu; triggers %llu rising, %llu falling", static_cast<unsigned long long>(p.packets),
+              static_cast<unsigned long long>(p.evt3.triggers_rising), static_cast<unsigned long long>(p.evt3.triggers_falling));
+  if (p.clock_offset) std::printf("; on the bag's clock: sensor time %+.6f s", efio::nsToSeconds(*p.clock_offset));
+  std::printf("\n");
+  if (p.evt3.untimed_words + p.evt3.outside_sensor > 0)
+    std::printf("evt3: %llu words before the first time, %llu events outside the sensor (skipped)\n",
+                static_cast<unsigned long long>(p.evt3.untimed_words), static_cast<unsigned long long>(p.evt3.outside_sensor));
+}
+#endif
+
 // Streaming statistics of one stream's timestamps in bounded memory: the median period
 // (between distinct timestamps) from a uniform reservoir sample of periods, and the
 // longest periods (a bounded heap).
@@ -164,19 +180,13 @@ int main(int argc, char** argv) {
       std::printf("\n");
     }
 #ifdef EFIO_HAVE_ROSBAG
-    if (const auto* bag = dynamic_cast<const efio::bag::RosbagSource*>(source.get())) {
-      const auto& t = bag->topics();
-      std::printf("topics: events '%s', imu '%s', image '%s', pose '%s'\n", t.events.c_str(), t.imu.c_str(), t.image.c_str(),
-                  t.pose.c_str());
-      if (const auto& p = bag->packetCounts(); p.packets > 0) {
-        std::printf("event packets %llu; triggers %llu rising, %llu falling", static_cast<unsigned long long>(p.packets),
-                    static_cast<unsigned long long>(p.evt3.triggers_rising), static_cast<unsigned long long>(p.evt3.triggers_falling));
-        if (p.clock_offset) std::printf("; on the bag's clock: sensor time %+.6f s", efio::nsToSeconds(*p.clock_offset));
-        std::printf("\n");
-        if (p.evt3.untimed_words + p.evt3.outside_sensor > 0)
-          std::printf("evt3: %llu words before the first time, %llu events outside the sensor (skipped)\n",
-                      static_cast<unsigned long long>(p.evt3.untimed_words), static_cast<unsigned long long>(p.evt3.outside_sensor));
-      }
+    if (const auto* bag = dynamic_cast<const efio::bag::RosbagSource*>(source.get()))
+      printBag(bag->topics(), bag->packetCounts());
+#endif
+#ifdef EFIO_HAVE_ROSBAG2
+    if (const auto* bag = dynamic_cast<const efio::bag::Ros2BagSource*>(source.get())) {
+      std::printf("ROS 2 bag, storage %s, %zu file(s)\n", bag->storage().c_str(), bag->files().size());
+      printBag(bag->topics(), bag->packetCounts());
     }
 #endif
     if (imu.count() > 0)

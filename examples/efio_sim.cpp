@@ -1,21 +1,28 @@
 // efio_sim: writes a simulated sequence as an Event Camera Dataset folder (events.txt,
-// imu.txt, images.txt + PNGs, groundtruth.txt as T_W_C, calib.txt) plus the true
-// calibration as Kalibr camchain-imucam.yaml and imu.yaml.
+// imu.txt, images.txt + PNGs, groundtruth.txt as T_W_C, calib.txt), or as a ROS 2 bag
+// folder (--format rosbag2: the ECD topics, CDR in SQLite), plus the true calibration as
+// Kalibr camchain-imucam.yaml and imu.yaml.
 //   efio_sim --scene boxes --motion 6dof --duration 15 --seed 3 --out DIR
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <optional>
 #include <string>
 
 #include "common/progress.hpp"
 #include "efio/io/calibration.hpp"
 #include "efio/plugins/ecd/ecd_writer.hpp"
+#ifdef EFIO_HAVE_ROSBAG2
+#include "efio/plugins/rosbag2/rosbag2_writer.hpp"
+#endif
 #include "efio/plugins/sim/simulator.hpp"
 
 namespace {
 
 const char* kUsage = R"(usage: efio_sim --out DIR [options]
+  --format ecd|rosbag2     the dataset's format: ECD text (default) or a ROS 2 bag
+                           (rosbag2: DIR must not exist yet)
   --scene NAME|FILE        poster (default), boxes, shapes, or a scene YAML file
   --motion KIND            6dof (default), translation, hover, hover-move (a hover that
                            ends in slow motion at --move-start), drift (a slow steady drift)
@@ -38,6 +45,42 @@ const char* kUsage = R"(usage: efio_sim --out DIR [options]
   --noise-rate R           background-activity events per pixel per second (default 0.1)
 )";
 
+// An ECD folder or a ROS 2 bag.
+class DatasetWriter {
+ public:
+  DatasetWriter(const std::string& format, const std::string& out, int width, int height) {
+    if (format == "ecd") {
+      ecd_.emplace(out);
+      return;
+    }
+#ifdef EFIO_HAVE_ROSBAG2
+    ros2_.emplace(out, width, height);
+#else
+    (void)width;
+    (void)height;
+    throw efio::ConfigError("efio_sim: --format rosbag2, but efio was built without the rosbag2 plugin (install libsqlite3-dev)");
+#endif
+  }
+  void write(const efio::Batch& b) {
+    if (ecd_) ecd_->write(b);
+#ifdef EFIO_HAVE_ROSBAG2
+    if (ros2_) ros2_->write(b);
+#endif
+  }
+  void close() {
+    if (ecd_) ecd_->close();
+#ifdef EFIO_HAVE_ROSBAG2
+    if (ros2_) ros2_->close();
+#endif
+  }
+
+ private:
+  std::optional<efio::ecd::EcdWriter> ecd_;
+#ifdef EFIO_HAVE_ROSBAG2
+  std::optional<efio::bag::Ros2BagWriter> ros2_;
+#endif
+};
+
 double number(const char* flag, const char* value) {
   char* end = nullptr;
   const double v = std::strtod(value, &end);
@@ -49,7 +92,7 @@ double number(const char* flag, const char* value) {
 
 int main(int argc, char** argv) {
   efio::sim::SimParams p;
-  std::string out;
+  std::string out, format = "ecd";
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -62,6 +105,10 @@ int main(int argc, char** argv) {
         return 0;
       } else if (a == "--out") {
         out = value();
+      } else if (a == "--format") {
+        format = value();
+        if (format != "ecd" && format != "rosbag2")
+          throw efio::ConfigError("efio_sim: --format is ecd or rosbag2, not '" + format + "'");
       } else if (a == "--scene") {
         p.scene = value();
       } else if (a == "--motion") {
@@ -108,7 +155,7 @@ int main(int argc, char** argv) {
 
     const auto start = std::chrono::steady_clock::now();
     efio::sim::SimSource sim(p);
-    efio::ecd::EcdWriter writer(out);
+    DatasetWriter writer(format, out, sim.info().width, sim.info().height);
     efio::examples::Progress progress("efio_sim", efio::nsToSeconds(sim.duration()));
     std::size_t events = 0, frames = 0, imu = 0;
     efio::Timestamp t = 0;

@@ -38,10 +38,13 @@ declare -A extra=(
   [fuzz_davis]=""
   [fuzz_evt]=""
   [fuzz_rosbag]=""
+  [fuzz_rosmsg]=""
+  [fuzz_rosbag2]=""
 )
 status=0
-targets=(fuzz_parse fuzz_calibration fuzz_ecd fuzz_aedat fuzz_davis fuzz_evt)
+targets=(fuzz_parse fuzz_calibration fuzz_ecd fuzz_aedat fuzz_davis fuzz_evt fuzz_rosmsg)
 [ -x "$bin/fuzz_rosbag" ] && targets+=(fuzz_rosbag)  # built when rosbag_storage is installed
+[ -x "$bin/fuzz_rosbag2" ] && targets+=(fuzz_rosbag2)  # built when SQLite is installed
 for target in "${targets[@]}"; do
   corpus="$work/$target"
   mkdir -p "$corpus"

@@ -1,8 +1,8 @@
 #pragma once
 // Opens a recorded dataset as a Source, telling the format from the path: an ECD folder,
 // an AEDAT 2.0 / 3.1 / 4.0 file (first line "#!AER-DAT..."), a Prophesee RAW file ("% " header
-// lines), or a ROS bag (a file
-// starting with "#ROSBAG V2.0", when efio was built with the rosbag plugin).
+// lines), a ROS bag (a file starting with "#ROSBAG V2.0", when efio was built with the rosbag
+// plugin), or a ROS 2 bag (a folder with metadata.yaml, or its SQLite file; the rosbag2 plugin).
 #include <charconv>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +18,9 @@
 #include "efio/plugins/prophesee/raw_source.hpp"
 #ifdef EFIO_HAVE_ROSBAG
 #include "efio/plugins/rosbag/rosbag_source.hpp"
+#endif
+#ifdef EFIO_HAVE_ROSBAG2
+#include "efio/plugins/rosbag2/rosbag2_source.hpp"
 #endif
 
 namespace efio::examples {
@@ -86,9 +89,20 @@ PluginOptions pluginOptions(const DatasetOptions& o) {
 inline std::unique_ptr<Source> openDataset(const std::filesystem::path& path, const DatasetOptions& o = {}) {
   namespace fs = std::filesystem;
   if (!fs::exists(path)) throw FileError(path.string(), "no such file or directory");
+  const bool ros2 = fs::is_directory(path) ? fs::is_regular_file(path / "metadata.yaml")
+                                           : fileMagic(path, 16) == std::string("SQLite format 3", 16);
+  if (ros2) {
+#ifdef EFIO_HAVE_ROSBAG2
+    return std::make_unique<bag::Ros2BagSource>(path, pluginOptions<bag::Ros2BagOptions>(o));
+#else
+    throw ConfigError(path.string() + ": a ROS 2 bag, but efio was built without the rosbag2 plugin "
+                      "(install libsqlite3-dev and reconfigure)");
+#endif
+  }
   if (fs::is_directory(path)) {
     if (!ecd::EcdSource::looksLikeEcdFolder(path))
-      throw FileError(path.string(), "not a dataset: an ECD folder holds events.txt, imu.txt and images.txt");
+      throw FileError(path.string(), "not a dataset: an ECD folder holds events.txt, imu.txt and images.txt, "
+                                     "a ROS 2 bag folder metadata.yaml");
     return std::make_unique<ecd::EcdSource>(path, pluginOptions<ecd::EcdOptions>(o));
   }
   if (aedat::AedatSource::detect(path)) return std::make_unique<aedat::AedatSource>(path, pluginOptions<aedat::AedatOptions>(o));
@@ -101,7 +115,8 @@ inline std::unique_ptr<Source> openDataset(const std::filesystem::path& path, co
                       "(install librosbag-storage-dev and reconfigure)");
 #endif
   }
-  throw FileError(path.string(), "unknown dataset format (expected an ECD folder, an AEDAT file, a Prophesee RAW file or a ROS bag)");
+  throw FileError(path.string(), "unknown dataset format (expected an ECD folder, an AEDAT file, a Prophesee RAW file, a ROS bag "
+                                   "or a ROS 2 bag)");
 }
 
 }  // namespace efio::examples

@@ -8,7 +8,7 @@ if(NOT rosbag_storage_FOUND OR NOT rostime_FOUND OR NOT roscpp_serialization_FOU
   return()
 endif()
 
-efio_add_plugin(rosbag SOURCES src/rosbag_source.cpp src/rosbag_writer.cpp)
+efio_add_plugin(rosbag SOURCES src/rosbag_source.cpp src/rosbag_writer.cpp DEPENDS efio::rosmsg)
 target_include_directories(efio_rosbag_plugin SYSTEM PRIVATE ${rosbag_storage_INCLUDE_DIRS})
 target_link_libraries(efio_rosbag_plugin PRIVATE ${rosbag_storage_LIBRARIES} ${rostime_LIBRARIES}
                                           ${roscpp_serialization_LIBRARIES})

@@ -10,6 +10,9 @@
 #include "efio/io/calibration.hpp"
 #include "efio/io/trajectory.hpp"
 #include "efio/plugins/ecd/ecd_writer.hpp"
+#ifdef EFIO_HAVE_ROSBAG2
+#include "efio/plugins/rosbag2/rosbag2_writer.hpp"
+#endif
 #include "efio/plugins/sim/simulator.hpp"
 #include "../test_helpers.hpp"
 
@@ -143,6 +146,40 @@ TEST_CASE("efio_run on an ECD folder without ground truth writes the trajectory 
   CHECK(fs::exists(dir / "out" / "fi" / "timing.json"));
   CHECK(!fs::exists(dir / "out" / "fi" / "metrics.json"));
 }
+
+#ifdef EFIO_HAVE_ROSBAG2
+TEST_CASE("efio_run gives the same trajectory from a ROS 2 bag as from the ECD folder of the same data", "[e2e][programs][rosbag2]") {
+  efio::sim::SimParams p;
+  p.trajectory.duration = 6.0;
+  efio::sim::SimSource sim(p);
+  const efio::Batch all = efio::readAll(sim);
+  const fs::path dir = efio::test::scratchDir("efio_run_rosbag2");
+  {
+    efio::ecd::EcdWriter w(dir / "ecd");
+    w.write(all);
+    w.close();
+    efio::bag::Ros2BagWriter b(dir / "bag", sim.info().width, sim.info().height);
+    b.write(all);
+    b.close();
+  }
+  efio::io::writeKalibrRig((dir / "rig.yaml").string(), (dir / "imu.yaml").string(), p.rig);
+  std::string trajectory[2];
+  double error[2] = {};
+  for (int k = 0; k < 2; ++k) {
+    const fs::path data = dir / (k == 0 ? "ecd" : "bag"), out = dir / ("out-" + data.filename().string());
+    const Run r = efioRun("--dataset " + data.string() + " --calib " + (dir / "rig.yaml").string() + " --mode efi --out " +
+                          out.string());
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    trajectory[k] = slurp(out / "efi" / "trajectory.txt");
+    error[k] = jsonNumber(slurp(out / "efi" / "metrics.json"), "mean_position_error_percent");
+  }
+  CHECK(std::count(trajectory[0].begin(), trajectory[0].end(), '\n') > 100);
+  CHECK(trajectory[0] == trajectory[1]);
+  CHECK(error[1] == error[0]);
+  CHECK(error[0] < 0.5);
+}
+#endif
 
 // The real recording is 0.13 s long: too short for the static initialisation (1 s) and
 // for the dynamic one (0.5 s of tracks), which efio_run says; the calib.txt takes the

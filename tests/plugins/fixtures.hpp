@@ -1,5 +1,6 @@
 #pragma once
 // Fixtures shared by the plugin tests.
+#include <catch2/catch.hpp>
 #include <opencv2/core.hpp>
 
 #include "efio/core/source.hpp"
@@ -28,6 +29,36 @@ inline Batch smallSequence() {
     b.ground_truth.push_back({1'000'000'000 + i * 5'000'000LL,
                               SE3(SO3::exp(Eigen::Vector3d(0.01 * i, 0.2, -0.1)), Eigen::Vector3d(i, 2, 3))});
   return b;
+}
+
+/// Writes smallSequence() in slices of 20 ms, as a recorder would.
+template <class Writer>
+inline void writeSliced(Writer& w, const Batch& all) {
+  for (efio::Timestamp t0 = 1'000'000'000; t0 < 1'200'000'000; t0 += 20'000'000) {
+    Batch b;
+    auto in = [&](efio::Timestamp t) { return t >= t0 && t < t0 + 20'000'000; };
+    for (const auto& e : all.events) if (in(e.t)) b.events.push_back(e);
+    for (const auto& s : all.imu) if (in(s.t)) b.imu.push_back(s);
+    for (const auto& f : all.frames) if (in(f.t)) b.frames.push_back(f);
+    for (const auto& g : all.ground_truth) if (in(g.t)) b.ground_truth.push_back(g);
+    w.write(b);
+  }
+}
+
+/// Two readings of the same data are identical.
+inline void checkSame(const Batch& a, const Batch& b) {
+  CHECK(a.events == b.events);
+  CHECK(a.imu == b.imu);
+  REQUIRE(a.frames.size() == b.frames.size());
+  for (std::size_t i = 0; i < a.frames.size(); ++i) {
+    CHECK(a.frames[i].t == b.frames[i].t);
+    CHECK(cv::norm(a.frames[i].image, b.frames[i].image, cv::NORM_INF) == 0.0);
+  }
+  REQUIRE(a.ground_truth.size() == b.ground_truth.size());
+  for (std::size_t i = 0; i < a.ground_truth.size(); ++i) {
+    CHECK(a.ground_truth[i].t == b.ground_truth[i].t);
+    CHECK((a.ground_truth[i].pose.matrix() - b.ground_truth[i].pose.matrix()).cwiseAbs().maxCoeff() < 1e-15);
+  }
 }
 
 /// The true camera motion of a simulated sequence: T_{C(t_ref)}_{C(t)}.

@@ -11,45 +11,19 @@
 #include "efio/plugins/rosbag/rosbag_writer.hpp"
 #include "../test_helpers.hpp"
 #include "fixtures.hpp"
+#include "real_bag_counts.hpp"
 
 using efio::Batch;
 using efio::readAll;
 using efio::test::littleEndian;
+using efio::test::checkSame;
 using efio::test::smallSequence;
+using efio::test::writeSliced;
 using efio::bag::RosbagSource;
 using efio::bag::RosbagWriter;
 namespace fs = std::filesystem;
 
 namespace {
-
-// Writes the sequence in slices of 20 ms, as a recorder would.
-template <class Writer>
-void writeSliced(Writer& w, const Batch& all) {
-  for (efio::Timestamp t0 = 1'000'000'000; t0 < 1'200'000'000; t0 += 20'000'000) {
-    Batch b;
-    auto in = [&](efio::Timestamp t) { return t >= t0 && t < t0 + 20'000'000; };
-    for (const auto& e : all.events) if (in(e.t)) b.events.push_back(e);
-    for (const auto& s : all.imu) if (in(s.t)) b.imu.push_back(s);
-    for (const auto& f : all.frames) if (in(f.t)) b.frames.push_back(f);
-    for (const auto& g : all.ground_truth) if (in(g.t)) b.ground_truth.push_back(g);
-    w.write(b);
-  }
-}
-
-void checkSame(const Batch& a, const Batch& b) {
-  CHECK(a.events == b.events);
-  CHECK(a.imu == b.imu);
-  REQUIRE(a.frames.size() == b.frames.size());
-  for (std::size_t i = 0; i < a.frames.size(); ++i) {
-    CHECK(a.frames[i].t == b.frames[i].t);
-    CHECK(cv::norm(a.frames[i].image, b.frames[i].image, cv::NORM_INF) == 0.0);
-  }
-  REQUIRE(a.ground_truth.size() == b.ground_truth.size());
-  for (std::size_t i = 0; i < a.ground_truth.size(); ++i) {
-    CHECK(a.ground_truth[i].t == b.ground_truth[i].t);
-    CHECK((a.ground_truth[i].pose.matrix() - b.ground_truth[i].pose.matrix()).cwiseAbs().maxCoeff() < 1e-15);
-  }
-}
 
 std::string writeBag(const fs::path& dir, const Batch& all) {
   const auto path = (dir / "seq.bag").string();
@@ -348,34 +322,15 @@ TEST_CASE("the real Prophesee-driver bag (evt3 packets) decodes to the upstream 
   CHECK(source.info().width == 640);
   CHECK(source.info().height == 480);
   CHECK_FALSE(source.info().has_imu);
-  std::uint64_t on = 0, off = 0, rising = 0, falling = 0, events = 0;
-  std::vector<efio::Timestamp> times;  // of the events and triggers, on the bag's clock
-  while (auto b = source.next()) {
-    for (const auto& e : b->events) {
-      ++(e.polarity ? on : off);
-      times.push_back(e.t);
-    }
-    events += b->events.size();
-    for (const auto& t : source.triggers()) {
-      ++(t.rising ? rising : falling);
-      times.push_back(t.t);
-    }
-  }
+  const auto c = efio::test::countRealBag(source);
   // ros-event-camera/event_camera_py's tests/test_1.py, on the same recording: 218 291 OFF,
   // 125 183 ON, 2 078 triggers of edge 0 and the sum of all the times. It also states 2 078
   // of edge 1 but never checks them (its falling check compares the rising count); the
   // sum it does check holds only with 2 079 here.
-  CHECK(off == 218291);
-  CHECK(on == 125183);
-  CHECK(falling == 2078);
-  CHECK(rising == 2079);
-  REQUIRE(source.packetCounts().clock_offset);
-  const efio::Duration offset = *source.packetCounts().clock_offset;
-  std::uint64_t sum_us = 0;  // of the sensor times, as upstream sums them
-  for (const efio::Timestamp t : times) {
-    REQUIRE((t - offset) % 1000 == 0);
-    sum_us += static_cast<std::uint64_t>((t - offset) / 1000);
-  }
-  CHECK(sum_us == 2885601049874u);
-  CHECK(source.packetCounts().evt3.cd() == events);
+  CHECK(c.off == 218291);
+  CHECK(c.on == 125183);
+  CHECK(c.falling == 2078);
+  CHECK(c.rising == 2079);
+  CHECK(c.sum_us == 2885601049874u);
+  CHECK(source.packetCounts().evt3.cd() == c.events);
 }

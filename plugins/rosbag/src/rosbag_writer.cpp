@@ -4,7 +4,7 @@
 
 #include <rosbag/bag.h>
 
-#include "efio/plugins/rosbag/ros_messages.hpp"
+#include "efio/plugins/rosmsg/messages.hpp"
 #include "raw_message.hpp"
 
 namespace efio::bag {
@@ -52,12 +52,13 @@ RosbagWriter::~RosbagWriter() {
 void RosbagWriter::write(const Batch& batch) {
   auto& s = *impl_;
   try {
-    if (!batch.events.empty()) {
+    for (const auto& [begin, end] : eventSlices(batch.events, kEventMessageSpan)) {
       EventArrayMsg m;
-      m.header = s.header(batch.events.back().t);
+      m.header = s.header(batch.events[end - 1].t);
       m.height = static_cast<std::uint32_t>(s.height);
       m.width = static_cast<std::uint32_t>(s.width);
-      m.events = batch.events;
+      m.events.assign(batch.events.begin() + static_cast<std::ptrdiff_t>(begin),
+                      batch.events.begin() + static_cast<std::ptrdiff_t>(end));
       s.put(s.topics.events, kEventArrayType, m.header.stamp, encode(m));
     }
     for (const auto& x : batch.imu) {

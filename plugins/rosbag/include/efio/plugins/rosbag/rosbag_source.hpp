@@ -6,7 +6,7 @@
 //   /optitrack/davis  geometry_msgs/PoseStamped (ground truth, optional)
 // A stream whose ECD topic is absent is the bag's one topic of that type (the current ROS
 // drivers publish /event_camera/events), or the topic named in Topics.
-// Read through Debian's rosbag_storage; message bytes are decoded by efio (ros_messages.hpp).
+// Read through Debian's rosbag_storage; message bytes are decoded by efio (plugins/rosmsg).
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -15,16 +15,9 @@
 #include <vector>
 
 #include "efio/core/source.hpp"
-#include "efio/io/evt3.hpp"
+#include "efio/plugins/rosmsg/message_decoder.hpp"
 
 namespace efio::bag {
-
-/// The topic of each stream; empty: the ECD name (below) when the bag has it, else the
-/// bag's only topic of a type for that stream (several: an error asking to choose).
-struct Topics {
-  std::string events, image, imu, pose;
-};
-inline const Topics kEcdTopics{"/dvs/events", "/dvs/image_raw", "/dvs/imu", "/optitrack/davis"};
 
 struct RosbagOptions {
   Topics topics;
@@ -34,15 +27,6 @@ struct RosbagOptions {
   bool read_events = true;
   bool read_frames = true;
   bool tolerate_disorder = false;  ///< drop and count samples going back in time
-};
-
-/// What the event packets held beyond the events (for efio_inspect and the tests).
-struct PacketCounts {
-  std::uint64_t packets = 0;  ///< event_camera_msgs/EventPacket messages
-  io::Evt3Counts evt3;        ///< of the evt3 packets: triggers, skipped words and events
-  /// Host minus sensor time (ns): the packets' events are in sensor time, which the first
-  /// packet's header stamp puts on the bag's clock (the stamp taken as its first event's time).
-  std::optional<Duration> clock_offset;
 };
 
 class RosbagSource final : public Source {

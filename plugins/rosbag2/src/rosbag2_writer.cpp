@@ -1,0 +1,219 @@
+#include "efio/plugins/rosbag2/rosbag2_writer.hpp"
+
+#include <sqlite3.h>
+
+#include <algorithm>
+#include <fstream>
+#include <limits>
+#include <map>
+
+#include <yaml-cpp/yaml.h>
+
+#include "efio/core/error.hpp"
+
+namespace efio::bag {
+namespace fs = std::filesystem;
+
+namespace {
+
+// The tables of rosbag2's sqlite3 storage (its schema version 4, as Iron and later write).
+constexpr const char* kSchema = R"sql(
+PRAGMA journal_mode = MEMORY;
+PRAGMA synchronous = OFF;
+CREATE TABLE schema(schema_version INTEGER PRIMARY KEY, ros_distro TEXT NOT NULL);
+CREATE TABLE metadata(id INTEGER PRIMARY KEY, metadata_version INTEGER NOT NULL, metadata TEXT NOT NULL);
+CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
+                    serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL,
+                    type_description_hash TEXT NOT NULL);
+CREATE TABLE message_definitions(id INTEGER PRIMARY KEY, topic_type TEXT NOT NULL, encoding TEXT NOT NULL,
+                                 encoded_message_definition TEXT NOT NULL, type_description_hash TEXT NOT NULL);
+CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL, data BLOB NOT NULL);
+CREATE INDEX timestamp_idx ON messages (timestamp ASC);
+INSERT INTO schema VALUES (4, 'efio');
+BEGIN;
+)sql";
+
+struct TopicRecord {
+  std::int64_t id = 0;
+  std::string type;
+  std::uint64_t count = 0;
+};
+
+}  // namespace
+
+struct Ros2BagWriter::Impl {
+  fs::path folder, file;
+  std::unique_ptr<sqlite3, decltype(&sqlite3_close)> db{nullptr, sqlite3_close};
+  std::unique_ptr<sqlite3_stmt, decltype(&sqlite3_finalize)> insert{nullptr, sqlite3_finalize};
+  int width = 0, height = 0;
+  Topics topics;
+  std::map<std::string, TopicRecord> records;  // by topic name
+  Timestamp first = std::numeric_limits<Timestamp>::max(), last = std::numeric_limits<Timestamp>::min();
+  bool open = false;
+
+  [[noreturn]] void fail(const std::string& what) const {
+    throw FileError(file.string(), "cannot write ROS 2 bag: " + what + ": " + (db ? sqlite3_errmsg(db.get()) : "out of memory"));
+  }
+  void exec(const std::string& sql) {
+    if (sqlite3_exec(db.get(), sql.c_str(), nullptr, nullptr, nullptr) != SQLITE_OK) fail("SQL");
+  }
+
+  void put(const std::string& topic, const RosType& type, Timestamp t, const std::vector<std::uint8_t>& bytes) {
+    auto [it, added] = records.try_emplace(topic);
+    TopicRecord& r = it->second;
+    if (added) {
+      r.id = static_cast<std::int64_t>(records.size());
+      r.type = ros2Name(type);
+      sqlite3_stmt* q = nullptr;
+      if (sqlite3_prepare_v2(db.get(), "INSERT INTO topics VALUES (?, ?, ?, 'cdr', '', '')", -1, &q, nullptr) != SQLITE_OK)
+        fail("SQL");
+      const std::unique_ptr<sqlite3_stmt, decltype(&sqlite3_finalize)> statement(q, sqlite3_finalize);
+      sqlite3_bind_int64(q, 1, r.id);
+      sqlite3_bind_text(q, 2, topic.c_str(), -1, SQLITE_TRANSIENT);
+      sqlite3_bind_text(q, 3, r.type.c_str(), -1, SQLITE_TRANSIENT);
+      if (sqlite3_step(q) != SQLITE_DONE) fail("adding topic '" + topic + "'");
+    } else if (r.type != ros2Name(type)) {
+      throw ConfigError(file.string() + ": topic '" + topic + "' written with type " + ros2Name(type) + " after " + r.type);
+    }
+    sqlite3_stmt* q = insert.get();
+    sqlite3_reset(q);
+    sqlite3_bind_int64(q, 1, r.id);
+    sqlite3_bind_int64(q, 2, t);
+    sqlite3_bind_blob64(q, 3, bytes.data(), bytes.size(), SQLITE_STATIC);
+    if (sqlite3_step(q) != SQLITE_DONE) fail("adding a message");
+    ++r.count;
+    first = std::min(first, t);
+    last = std::max(last, t);
+  }
+
+  void writeMetadata() const {
+    std::uint64_t total = 0;
+    for (const auto& [name, r] : records) total += r.count;
+    const Timestamp start = records.empty() ? 0 : first, duration = records.empty() ? 0 : last - first;
+    YAML::Emitter y;
+    y << YAML::BeginMap << YAML::Key << "rosbag2_bagfile_information" << YAML::Value << YAML::BeginMap;
+    y << YAML::Key << "version" << YAML::Value << 8;
+    y << YAML::Key << "storage_identifier" << YAML::Value << "sqlite3";
+    y << YAML::Key << "duration" << YAML::Value << YAML::BeginMap << YAML::Key << "nanoseconds" << YAML::Value << duration
+      << YAML::EndMap;
+    y << YAML::Key << "starting_time" << YAML::Value << YAML::BeginMap << YAML::Key << "nanoseconds_since_epoch"
+      << YAML::Value << start << YAML::EndMap;
+    y << YAML::Key << "message_count" << YAML::Value << total;
+    y << YAML::Key << "topics_with_message_count" << YAML::Value << YAML::BeginSeq;
+    for (const auto& [name, r] : records) {
+      y << YAML::BeginMap << YAML::Key << "topic_metadata" << YAML::Value << YAML::BeginMap;
+      y << YAML::Key << "name" << YAML::Value << name << YAML::Key << "type" << YAML::Value << r.type;
+      y << YAML::Key << "serialization_format" << YAML::Value << "cdr";
+      y << YAML::Key << "offered_qos_profiles" << YAML::Value << "" << YAML::EndMap;
+      y << YAML::Key << "message_count" << YAML::Value << r.count << YAML::EndMap;
+    }
+    y << YAML::EndSeq;
+    y << YAML::Key << "compression_format" << YAML::Value << "" << YAML::Key << "compression_mode" << YAML::Value << "";
+    y << YAML::Key << "relative_file_paths" << YAML::Value << YAML::BeginSeq << file.filename().string() << YAML::EndSeq;
+    y << YAML::Key << "files" << YAML::Value << YAML::BeginSeq << YAML::BeginMap;
+    y << YAML::Key << "path" << YAML::Value << file.filename().string();
+    y << YAML::Key << "starting_time" << YAML::Value << YAML::BeginMap << YAML::Key << "nanoseconds_since_epoch"
+      << YAML::Value << start << YAML::EndMap;
+    y << YAML::Key << "duration" << YAML::Value << YAML::BeginMap << YAML::Key << "nanoseconds" << YAML::Value << duration
+      << YAML::EndMap;
+    y << YAML::Key << "message_count" << YAML::Value << total << YAML::EndMap << YAML::EndSeq;
+    y << YAML::EndMap << YAML::EndMap;
+    const fs::path meta = folder / "metadata.yaml";
+    std::ofstream out(meta);
+    out << y.c_str() << "\n";
+    if (!out) throw FileError(meta.string(), "cannot write");
+  }
+};
+
+Ros2BagWriter::Ros2BagWriter(const fs::path& path, int width, int height, Topics topics) : impl_(std::make_unique<Impl>()) {
+  auto& s = *impl_;
+  s.folder = path;
+  s.file = path / (path.filename().string() + "_0.db3");
+  s.width = width;
+  s.height = height;
+  s.topics = std::move(topics);
+  if (fs::exists(path)) throw FileError(path.string(), "exists already: a ROS 2 bag is written to a new folder");
+  std::error_code ec;
+  fs::create_directories(path, ec);
+  if (ec) throw FileError(path.string(), "cannot create the bag folder: " + ec.message());
+  sqlite3* db = nullptr;
+  const int rc = sqlite3_open_v2(s.file.string().c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
+  s.db.reset(db);
+  if (rc != SQLITE_OK) s.fail("cannot create");
+  s.exec(kSchema);
+  sqlite3_stmt* q = nullptr;
+  if (sqlite3_prepare_v2(s.db.get(), "INSERT INTO messages (topic_id, timestamp, data) VALUES (?, ?, ?)", -1, &q, nullptr) !=
+      SQLITE_OK)
+    s.fail("SQL");
+  s.insert.reset(q);
+  s.open = true;
+}
+
+Ros2BagWriter::~Ros2BagWriter() {
+  try {
+    close();
+  } catch (const std::exception&) {
+    // destructors must not throw; call close() to see the error
+  }
+}
+
+void Ros2BagWriter::write(const Batch& batch) {
+  auto& s = *impl_;
+  if (!s.open) throw ConfigError(s.folder.string() + ": ROS 2 bag written after close()");
+  Header header{0, 0, "dvs"};
+  for (const auto& [begin, end] : eventSlices(batch.events, kEventMessageSpan)) {
+    EventArrayMsg m;
+    m.header = header;
+    m.header.stamp = batch.events[end - 1].t;
+    m.height = static_cast<std::uint32_t>(s.height);
+    m.width = static_cast<std::uint32_t>(s.width);
+    m.events.assign(batch.events.begin() + static_cast<std::ptrdiff_t>(begin), batch.events.begin() + static_cast<std::ptrdiff_t>(end));
+    s.put(s.topics.events, kEventArrayType, m.header.stamp, encode<Wire::cdr>(m));
+  }
+  for (const auto& x : batch.imu) {
+    ImuMsg m;
+    m.header = header;
+    m.header.stamp = x.t;
+    m.linear_acceleration = x.acc;
+    m.angular_velocity = x.gyro;
+    s.put(s.topics.imu, kImuType, x.t, encode<Wire::cdr>(m));
+  }
+  for (const auto& f : batch.frames) {
+    ImageMsg m;
+    m.header = header;
+    m.header.stamp = f.t;
+    m.height = static_cast<std::uint32_t>(f.image.rows);
+    m.width = static_cast<std::uint32_t>(f.image.cols);
+    m.encoding = "mono8";
+    m.step = m.width;
+    const cv::Mat c = f.image.isContinuous() ? f.image : f.image.clone();
+    m.data.assign(c.data, c.data + c.total());
+    s.put(s.topics.image, kImageType, f.t, encode<Wire::cdr>(m));
+  }
+  for (const auto& g : batch.ground_truth) {
+    PoseStampedMsg m;
+    m.header = header;
+    m.header.stamp = g.t;
+    m.position = g.pose.translation();
+    m.orientation = g.pose.quaternion();
+    s.put(s.topics.pose, kPoseStampedType, g.t, encode<Wire::cdr>(m));
+  }
+}
+
+void Ros2BagWriter::writeMessage(const std::string& topic, const RosType& type, Timestamp t,
+                                 const std::vector<std::uint8_t>& bytes) {
+  if (!impl_->open) throw ConfigError(impl_->folder.string() + ": ROS 2 bag written after close()");
+  impl_->put(topic, type, t, bytes);
+}
+
+void Ros2BagWriter::close() {
+  auto& s = *impl_;
+  if (!s.open) return;
+  s.open = false;
+  s.insert.reset();
+  s.exec("COMMIT;");
+  s.db.reset();
+  s.writeMetadata();
+}
+
+}  // namespace efio::bag

@@ -1,0 +1,274 @@
+#include <catch2/catch.hpp>
+
+#include <sqlite3.h>
+
+#include <fstream>
+
+#include <opencv2/core.hpp>
+
+#include "efio/core/memory_source.hpp"
+#include "efio/plugins/ecd/ecd_source.hpp"
+#include "efio/plugins/ecd/ecd_writer.hpp"
+#include "efio/plugins/rosbag2/rosbag2_source.hpp"
+#include "efio/plugins/rosbag2/rosbag2_writer.hpp"
+#include "../test_helpers.hpp"
+#include "fixtures.hpp"
+#include "real_bag_counts.hpp"
+
+using efio::Batch;
+using efio::readAll;
+using efio::bag::Ros2BagSource;
+using efio::bag::Ros2BagWriter;
+using efio::bag::Wire;
+using efio::test::littleEndian;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kRealBags = efio::test::sourcePath("../shared/reference/real-data/rosbag2-event-packet");
+
+void writeText(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
+
+efio::bag::EventPacketMsg packet(efio::Timestamp stamp, const std::string& encoding, std::vector<std::uint8_t> events) {
+  efio::bag::EventPacketMsg m;
+  m.header.stamp = stamp;
+  m.width = 640;
+  m.height = 480;
+  m.encoding = encoding;
+  m.events = std::move(events);
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("the same sequence as ECD text and as a ROS 2 bag reads back identically", "[rosbag2]") {
+  const auto dir = efio::test::scratchDir("rosbag2-roundtrip");
+  const Batch all = efio::test::smallSequence();
+  {
+    efio::ecd::EcdWriter w(dir / "ecd");
+    efio::test::writeSliced(w, all);
+  }
+  {
+    Ros2BagWriter w(dir / "seq", 240, 180);
+    efio::test::writeSliced(w, all);
+  }
+  CHECK(fs::is_regular_file(dir / "seq" / "metadata.yaml"));
+  CHECK(fs::is_regular_file(dir / "seq" / "seq_0.db3"));
+  efio::ecd::EcdSource ecd(dir / "ecd");
+  const Batch from_ecd = readAll(ecd);
+  for (const fs::path& path : {dir / "seq", dir / "seq" / "seq_0.db3"}) {  // the folder, or its file alone
+    Ros2BagSource bag(path);
+    CHECK(bag.info().width == 240);
+    CHECK(bag.info().height == 180);
+    CHECK(bag.info().has_events);
+    CHECK(bag.info().has_imu);
+    CHECK(bag.info().has_frames);
+    CHECK(bag.info().has_ground_truth);
+    CHECK(bag.topics().events == "/dvs/events");
+    CHECK(bag.storage() == "sqlite3");
+    const Batch from_bag = readAll(bag);
+    efio::test::checkSame(from_bag, all);
+    efio::test::checkSame(from_bag, from_ecd);
+  }
+}
+
+TEST_CASE("the real ROS 2 bag of the Prophesee-driver recording gives the upstream counts", "[rosbag2][real-data]") {
+  const fs::path folder = kRealBags / "test_events_1";
+  if (!fs::exists(folder)) {
+    WARN("real-data bag not found beside the checkout; skipped");
+    return;
+  }
+  // The folder through metadata.yaml, and the SQLite file alone: the same events as the
+  // ROS 1 bag of this recording (test_rosbag.cpp).
+  for (const fs::path& path : {folder, folder / "test_events_1.db3"}) {
+    Ros2BagSource source(path);
+    CHECK(source.info().width == 640);
+    CHECK(source.info().height == 480);
+    CHECK(source.topics().events == "/event_camera/events");
+    CHECK_FALSE(source.info().has_imu);
+    const auto c = efio::test::countRealBag(source);
+    CHECK(c.off == 218291);
+    CHECK(c.on == 125183);
+    CHECK(c.falling == 2078);
+    CHECK(c.rising == 2079);
+    CHECK(c.sum_us == 2885601049874u);
+    CHECK(source.packetCounts().packets == 517);
+    CHECK(source.packetCounts().evt3.cd() == c.events);
+  }
+}
+
+TEST_CASE("ROS 2 event packets: evt3 state across packets, triggers apart, topics by type", "[rosbag2]") {
+  const auto dir = efio::test::scratchDir("rosbag2-packets");
+  const efio::Timestamp stamp = 5'000'000'000;
+  const auto path = dir / "evt3";
+  {
+    Ros2BagWriter w(path, 640, 480);
+    for (const auto& m : {packet(stamp, "evt3", littleEndian({0x8123, 0x6456, 0x0002, 0x2803, 0xA001})),
+                          packet(stamp + 10'000'000, "evt3", littleEndian({0x64BA, 0x2004}))})
+      w.writeMessage("/event_camera/events", efio::bag::kEventPacketType, m.header.stamp, efio::bag::encode<Wire::cdr>(m));
+    efio::bag::ImuMsg imu;
+    imu.header.stamp = stamp;
+    imu.linear_acceleration = {0, 0, 9.81};
+    w.writeMessage("/imu/data", efio::bag::kImuType, stamp, efio::bag::encode<Wire::cdr>(imu));
+  }
+  Ros2BagSource source(path);
+  CHECK(source.topics().events == "/event_camera/events");
+  CHECK(source.topics().imu == "/imu/data");
+  CHECK(source.info().width == 640);
+  const auto batch = source.next();
+  REQUIRE(batch);
+  CHECK(batch->events == efio::EventArray{{stamp, 3, 2, true}, {stamp + 100'000, 4, 2, false}});
+  REQUIRE(batch->imu.size() == 1);
+  CHECK(batch->imu[0].acc == Eigen::Vector3d(0, 0, 9.81));
+  CHECK(source.triggers() == std::vector<efio::io::ExternalTrigger>{{stamp, true, 0}});
+  CHECK(source.packetCounts().packets == 2);
+  CHECK_FALSE(source.next());
+}
+
+TEST_CASE("an event packet whose times leave the clock's range is an error, not an overflow (found by fuzz_rosmsg)",
+          "[rosbag2]") {
+  const auto dir = efio::test::scratchDir("rosbag2-range");
+  const fs::path path = dir / "mono";
+  {
+    Ros2BagWriter w(path, 640, 480);
+    auto m = packet(5'000'000'000, "mono", std::vector<std::uint8_t>(8, 0));  // one event at time_base
+    m.time_base = std::uint64_t{1} << 63;
+    w.writeMessage("/events", efio::bag::kEventPacketType, m.header.stamp, efio::bag::encode<Wire::cdr>(m));
+  }
+  Ros2BagSource source(path);
+  CHECK_THROWS_WITH(readAll(source), path.string() + ": topic '/events' message 0: event time 9223372036854775808 ns of "
+                                                     "sensor time is out of range on the bag's clock");
+}
+
+TEST_CASE("bad ROS 2 bags give a clear error naming the file, field or topic", "[rosbag2]") {
+  const auto dir = efio::test::scratchDir("rosbag2-bad");
+  const auto writeSmall = [&](const fs::path& path) {
+    Ros2BagWriter w(path, 240, 180);
+    efio::test::writeSliced(w, efio::test::smallSequence());
+  };
+  SECTION("metadata.yaml: not YAML, not a bag's, no files, a missing file, compressed") {
+    const fs::path bag = dir / "meta";
+    writeSmall(bag);
+    const std::string meta = (bag / "metadata.yaml").string();
+    writeText(meta, "rosbag2_bagfile_information:\n  version: [8\n");
+    CHECK_THROWS_WITH(Ros2BagSource(bag), Catch::StartsWith(meta + ":"));
+    writeText(meta, "something_else: 1\n");
+    CHECK_THROWS_WITH(Ros2BagSource(bag), meta + ": no 'rosbag2_bagfile_information' map: not a ROS 2 bag's metadata");
+    writeText(meta, "rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n");
+    CHECK_THROWS_WITH(Ros2BagSource(bag), meta + ": 'relative_file_paths' is missing or empty: the bag names no files");
+    writeText(meta, "rosbag2_bagfile_information:\n  relative_file_paths: [meta_0.db3, meta_1.db3]\n");
+    CHECK_THROWS_WITH(Ros2BagSource(bag), (bag / "meta_1.db3").string() + ": listed in " + meta + " but missing");
+    writeText(meta, "rosbag2_bagfile_information:\n  compression_format: zstd\n  compression_mode: FILE\n"
+                    "  relative_file_paths: [meta_0.db3.zstd]\n");
+    CHECK_THROWS_WITH(Ros2BagSource(bag), meta + ": a compressed bag (compression_format 'zstd', compression_mode 'FILE'): "
+                                                 "efio reads uncompressed bags (ros2 bag convert can decompress it)");
+    writeText(meta, "rosbag2_bagfile_information:\n  storage_identifier: foo\n  relative_file_paths: [meta_0.db3]\n");
+    CHECK_THROWS_WITH(Ros2BagSource(bag),
+                      (bag / "meta_0.db3").string() + ": ROS 2 bag storage 'foo' is not supported (efio reads sqlite3)");
+  }
+  SECTION("a file that is not SQLite, or SQLite without a bag's tables") {
+    const fs::path bag = dir / "notdb";
+    writeSmall(bag);
+    const fs::path db = bag / "notdb_0.db3";
+    {
+      std::fstream f(db, std::ios::binary | std::ios::in | std::ios::out);
+      f.seekp(16);
+      const std::string garbage(84, 'x');  // the rest of SQLite's file header
+      f.write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
+    }
+    CHECK_THROWS_WITH(Ros2BagSource(bag), db.string() + ": cannot read ROS 2 bag (SQLite): not a ROS 2 bag: file is not a database");
+    fs::remove(db);
+    // An empty SQLite database: SQLite reads it, but there is no topics table.
+    {
+      std::ofstream(db, std::ios::binary);
+    }
+    CHECK_THROWS_WITH(Ros2BagSource(bag), db.string() + ": cannot read ROS 2 bag (SQLite): not a ROS 2 bag: no such table: topics");
+  }
+  SECTION("a topic of the wrong type, a topic asked for that the bag lacks") {
+    const fs::path bag = dir / "messages";
+    {
+      Ros2BagWriter w(bag, 240, 180);
+      Batch b;
+      b.events = {{1'000'000'000, 1, 1, true}};
+      w.write(b);
+      efio::bag::ImuMsg imu;
+      imu.header.stamp = 1'050'000'000;
+      w.writeMessage("/dvs/image_raw", efio::bag::kImuType, imu.header.stamp, efio::bag::encode<Wire::cdr>(imu));
+    }
+    CHECK_THROWS_WITH(Ros2BagSource(bag), bag.string() + ": topic '/dvs/image_raw' has type sensor_msgs/msg/Imu, expected "
+                                                         "sensor_msgs/Image");
+    efio::bag::Ros2BagOptions o;
+    o.topics.image = "/none";
+    CHECK_THROWS_WITH(Ros2BagSource(bag, o), Catch::StartsWith(bag.string() + ": no topic '/none'; topics in the bag: "));
+  }
+  SECTION("time going backwards (then tolerated), a truncated message") {
+    const fs::path bag = dir / "order";
+    {
+      Ros2BagWriter w(bag, 240, 180);
+      Batch b;
+      b.events = {{1'000'000'000, 1, 1, true}};
+      b.imu = {{1'000'000'000, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}};
+      w.write(b);
+      efio::bag::ImuMsg imu;
+      imu.header.stamp = 999'000'000;  // stamped earlier, recorded later
+      w.writeMessage("/dvs/imu", efio::bag::kImuType, 1'010'000'000, efio::bag::encode<Wire::cdr>(imu));
+      auto bytes = efio::bag::encode<Wire::cdr>(imu);
+      bytes.resize(bytes.size() - 10);
+      w.writeMessage("/dvs/imu", efio::bag::kImuType, 1'020'000'000, bytes);
+    }
+    {
+      Ros2BagSource source(bag);
+      CHECK_THROWS_WITH(readAll(source), bag.string() + ": topic '/dvs/imu' message 1: timestamp 0.999000000 s is before the "
+                                                        "previous one at 1.000000000 s");
+    }
+    efio::bag::Ros2BagOptions o;
+    o.tolerate_disorder = true;
+    {
+      Ros2BagSource source(bag, o);
+      CHECK_THROWS_WITH(readAll(source), bag.string() + ": topic '/dvs/imu' message 2: message truncated");
+    }
+  }
+  SECTION("images of an unknown encoding, another size, or rows longer than their step (found by fuzz_rosmsg)") {
+    const auto fails = [&](const std::string& name, const efio::bag::ImageMsg& image, const std::string& what) {
+      const fs::path bag = dir / name;
+      {
+        Ros2BagWriter w(bag, 3, 2);
+        Batch b;
+        b.events = {{1'000'000'000, 1, 1, true}};
+        w.write(b);
+        w.writeMessage("/dvs/image_raw", efio::bag::kImageType, 1'000'000'000, efio::bag::encode<Wire::cdr>(image));
+      }
+      Ros2BagSource source(bag);
+      CHECK_THROWS_WITH(readAll(source), bag.string() + ": topic '/dvs/image_raw' message 0: " + what);
+    };
+    efio::bag::ImageMsg image;
+    image.header.stamp = 1'000'000'000;
+    image.width = 3;
+    image.height = 2;
+    image.encoding = "rgb8";
+    image.step = 9;
+    image.data.assign(18, 7);
+    image.encoding = "yuv422";
+    fails("encoding", image, "unsupported image encoding 'yuv422'");
+    image.encoding = "rgb8";
+    image.width = 2;
+    image.step = 6;
+    fails("size", image, "image is 2x2, expected 3x2");
+    image.width = 3;
+    image.step = 3;
+    fails("step", image, "image step 3 is less than its width 3 x 3 bytes of rgb8");
+  }
+  SECTION("a topic serialised otherwise than as CDR") {
+    const fs::path bag = dir / "json";
+    writeSmall(bag);
+    const fs::path db = bag / "json_0.db3";
+    {
+      sqlite3* handle = nullptr;
+      REQUIRE(sqlite3_open(db.string().c_str(), &handle) == SQLITE_OK);
+      CHECK(sqlite3_exec(handle, "UPDATE topics SET serialization_format = 'json' WHERE name = '/dvs/imu'", nullptr, nullptr,
+                         nullptr) == SQLITE_OK);
+      sqlite3_close(handle);
+    }
+    CHECK_THROWS_WITH(Ros2BagSource(bag), db.string() + ": topic '/dvs/imu' is serialised as 'json'; efio reads cdr");
+  }
+}
