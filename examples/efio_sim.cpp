@@ -1,6 +1,6 @@
 // efio_sim: writes a simulated sequence as an Event Camera Dataset folder (events.txt,
 // imu.txt, images.txt + PNGs, groundtruth.txt as T_W_C, calib.txt), or as a ROS 2 bag
-// folder (--format rosbag2: the ECD topics, CDR in SQLite), plus the true calibration as
+// folder (--format rosbag2 or mcap: the ECD topics, CDR in SQLite or MCAP), plus the true calibration as
 // Kalibr camchain-imucam.yaml and imu.yaml.
 //   efio_sim --scene boxes --motion 6dof --duration 15 --seed 3 --out DIR
 #include <chrono>
@@ -21,8 +21,9 @@
 namespace {
 
 const char* kUsage = R"(usage: efio_sim --out DIR [options]
-  --format ecd|rosbag2     the dataset's format: ECD text (default) or a ROS 2 bag
-                           (rosbag2: DIR must not exist yet)
+  --format ecd|rosbag2|mcap  the dataset's format: ECD text (default), or a ROS 2 bag in
+                           SQLite (rosbag2) or in MCAP with Zstd chunks (mcap); a bag's DIR
+                           must not exist yet
   --scene NAME|FILE        poster (default), boxes, shapes, or a scene YAML file
   --motion KIND            6dof (default), translation, hover, hover-move (a hover that
                            ends in slow motion at --move-start), drift (a slow steady drift)
@@ -54,11 +55,16 @@ class DatasetWriter {
       return;
     }
 #ifdef EFIO_HAVE_ROSBAG2
-    ros2_.emplace(out, width, height);
+    efio::bag::Ros2BagWriterOptions o;
+    if (format == "mcap") {
+      o.storage = "mcap";
+      o.compression = "zstd";
+    }
+    ros2_.emplace(out, width, height, o);
 #else
     (void)width;
     (void)height;
-    throw efio::ConfigError("efio_sim: --format rosbag2, but efio was built without the rosbag2 plugin (install libsqlite3-dev)");
+    throw efio::ConfigError("efio_sim: --format " + format + ", but efio was built without the rosbag2 plugin (install libsqlite3-dev)");
 #endif
   }
   void write(const efio::Batch& b) {
@@ -107,8 +113,8 @@ int main(int argc, char** argv) {
         out = value();
       } else if (a == "--format") {
         format = value();
-        if (format != "ecd" && format != "rosbag2")
-          throw efio::ConfigError("efio_sim: --format is ecd or rosbag2, not '" + format + "'");
+        if (format != "ecd" && format != "rosbag2" && format != "mcap")
+          throw efio::ConfigError("efio_sim: --format is ecd, rosbag2 or mcap, not '" + format + "'");
       } else if (a == "--scene") {
         p.scene = value();
       } else if (a == "--motion") {

@@ -12,6 +12,7 @@ add_executable(efio_unit_tests
   camera/test_camera.cpp
   io/test_parse.cpp
   io/test_evt3.cpp
+  io/test_libcaer_cmp.cpp
   io/test_calibration.cpp
   io/test_trajectory.cpp
   core/test_synchronizer.cpp

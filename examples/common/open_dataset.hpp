@@ -2,7 +2,8 @@
 // Opens a recorded dataset as a Source, telling the format from the path: an ECD folder,
 // an AEDAT 2.0 / 3.1 / 4.0 file (first line "#!AER-DAT..."), a Prophesee RAW file ("% " header
 // lines), a ROS bag (a file starting with "#ROSBAG V2.0", when efio was built with the rosbag
-// plugin), or a ROS 2 bag (a folder with metadata.yaml, or its SQLite file; the rosbag2 plugin).
+// plugin), or a ROS 2 bag (a folder with metadata.yaml, or its SQLite or MCAP file; the rosbag2
+// plugin).
 #include <charconv>
 #include <filesystem>
 #include <fstream>
@@ -90,7 +91,8 @@ inline std::unique_ptr<Source> openDataset(const std::filesystem::path& path, co
   namespace fs = std::filesystem;
   if (!fs::exists(path)) throw FileError(path.string(), "no such file or directory");
   const bool ros2 = fs::is_directory(path) ? fs::is_regular_file(path / "metadata.yaml")
-                                           : fileMagic(path, 16) == std::string("SQLite format 3", 16);
+                                           : fileMagic(path, 16) == std::string("SQLite format 3", 16) ||
+                                                 fileMagic(path, 8) == "\x89MCAP0\r\n";
   if (ros2) {
 #ifdef EFIO_HAVE_ROSBAG2
     return std::make_unique<bag::Ros2BagSource>(path, pluginOptions<bag::Ros2BagOptions>(o));

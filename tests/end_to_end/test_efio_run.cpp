@@ -148,7 +148,8 @@ TEST_CASE("efio_run on an ECD folder without ground truth writes the trajectory 
 }
 
 #ifdef EFIO_HAVE_ROSBAG2
-TEST_CASE("efio_run gives the same trajectory from a ROS 2 bag as from the ECD folder of the same data", "[e2e][programs][rosbag2]") {
+TEST_CASE("efio_run gives the same trajectory from ROS 2 bags (SQLite, MCAP) as from the ECD folder of the same data",
+          "[e2e][programs][rosbag2]") {
   efio::sim::SimParams p;
   p.trajectory.duration = 6.0;
   efio::sim::SimSource sim(p);
@@ -158,15 +159,19 @@ TEST_CASE("efio_run gives the same trajectory from a ROS 2 bag as from the ECD f
     efio::ecd::EcdWriter w(dir / "ecd");
     w.write(all);
     w.close();
-    efio::bag::Ros2BagWriter b(dir / "bag", sim.info().width, sim.info().height);
-    b.write(all);
-    b.close();
+    efio::bag::Ros2BagWriter sqlite(dir / "sqlite", sim.info().width, sim.info().height);
+    sqlite.write(all);
+    sqlite.close();
+    efio::bag::Ros2BagWriter mcap(dir / "mcap", sim.info().width, sim.info().height, {"mcap", "zstd"});
+    mcap.write(all);
+    mcap.close();
   }
   efio::io::writeKalibrRig((dir / "rig.yaml").string(), (dir / "imu.yaml").string(), p.rig);
-  std::string trajectory[2];
-  double error[2] = {};
-  for (int k = 0; k < 2; ++k) {
-    const fs::path data = dir / (k == 0 ? "ecd" : "bag"), out = dir / ("out-" + data.filename().string());
+  std::string trajectory[3];
+  double error[3] = {};
+  const char* names[3] = {"ecd", "sqlite", "mcap"};
+  for (int k = 0; k < 3; ++k) {
+    const fs::path data = dir / names[k], out = dir / ("out-" + data.filename().string());
     const Run r = efioRun("--dataset " + data.string() + " --calib " + (dir / "rig.yaml").string() + " --mode efi --out " +
                           out.string());
     INFO(r.output);
@@ -176,7 +181,9 @@ TEST_CASE("efio_run gives the same trajectory from a ROS 2 bag as from the ECD f
   }
   CHECK(std::count(trajectory[0].begin(), trajectory[0].end(), '\n') > 100);
   CHECK(trajectory[0] == trajectory[1]);
+  CHECK(trajectory[0] == trajectory[2]);
   CHECK(error[1] == error[0]);
+  CHECK(error[2] == error[0]);
   CHECK(error[0] < 0.5);
 }
 #endif

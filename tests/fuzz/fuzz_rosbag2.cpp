@@ -1,11 +1,12 @@
-// libFuzzer: any bytes as the SQLite file of a ROS 2 bag (events, IMU, frames, poses).
-// Only an efio::Error may come out: SQLite's errors must be turned into one by the plugin.
+// libFuzzer: any bytes as a file of a ROS 2 bag (events, IMU, frames, poses), SQLite or
+// MCAP as its first bytes say. Only an efio::Error may come out: SQLite's errors must be
+// turned into one by the plugin.
 #include "efio/core/memory_source.hpp"
 #include "efio/plugins/rosbag2/rosbag2_source.hpp"
 #include "fuzz_input.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const auto path = efio::fuzz::scratch("input.db3");
+  static const auto path = efio::fuzz::scratch("input.bag2");  // no storage extension: told by the magic
   efio::fuzz::write(path, data, size);
   try {
     efio::bag::Ros2BagSource source(path);

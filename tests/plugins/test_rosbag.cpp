@@ -281,7 +281,7 @@ TEST_CASE("event_camera_msgs/EventPacket in evt3 and mono, on the bag's clock, i
       RosbagSource source(path);
       CHECK_THROWS_WITH(readAll(source), path + ": topic '/events' message 0: " + what);
     };
-    fails(packet(stamp, "libcaer_cmp", {0, 0}), "event encoding 'libcaer_cmp' is not supported (efio reads evt3 and mono)");
+    fails(packet(stamp, "libcaer", {0, 0}), "event encoding 'libcaer' is not supported (efio reads evt3, libcaer_cmp and mono)");
     fails(packet(stamp, "evt3", {0x12, 0x80, 0x56}), "evt3 packet of 3 bytes, not a whole number of 16-bit words");
     fails(packet(stamp, "evt3", littleEndian({0x8000, 0x6000, 0x9000})), "word 2: type 0x9 is not an EVT 3.0 word (is the data EVT 3.0?)");
     fails(packet(stamp, "mono", {1, 2, 3}), "mono packet of 3 bytes, not a whole number of 8-byte events");

@@ -48,27 +48,35 @@ TEST_CASE("the same sequence as ECD text and as a ROS 2 bag reads back identical
     efio::ecd::EcdWriter w(dir / "ecd");
     efio::test::writeSliced(w, all);
   }
-  {
-    Ros2BagWriter w(dir / "seq", 240, 180);
-    efio::test::writeSliced(w, all);
-  }
-  CHECK(fs::is_regular_file(dir / "seq" / "metadata.yaml"));
-  CHECK(fs::is_regular_file(dir / "seq" / "seq_0.db3"));
   efio::ecd::EcdSource ecd(dir / "ecd");
   const Batch from_ecd = readAll(ecd);
-  for (const fs::path& path : {dir / "seq", dir / "seq" / "seq_0.db3"}) {  // the folder, or its file alone
-    Ros2BagSource bag(path);
-    CHECK(bag.info().width == 240);
-    CHECK(bag.info().height == 180);
-    CHECK(bag.info().has_events);
-    CHECK(bag.info().has_imu);
-    CHECK(bag.info().has_frames);
-    CHECK(bag.info().has_ground_truth);
-    CHECK(bag.topics().events == "/dvs/events");
-    CHECK(bag.storage() == "sqlite3");
-    const Batch from_bag = readAll(bag);
-    efio::test::checkSame(from_bag, all);
-    efio::test::checkSame(from_bag, from_ecd);
+  // SQLite, and MCAP with its chunks stored, LZ4- or Zstd-compressed; small chunks, so that
+  // the streams cross chunk boundaries.
+  const std::vector<std::pair<std::string, std::string>> storages = {{"sqlite3", ""}, {"mcap", ""}, {"mcap", "lz4"}, {"mcap", "zstd"}};
+  for (const auto& [storage, compression] : storages) {
+    INFO(storage << " " << compression);
+    const std::string name = storage + compression;
+    {
+      Ros2BagWriter w(dir / name, 240, 180, {storage, compression, efio::bag::kEcdTopics, 64 * 1024});
+      efio::test::writeSliced(w, all);
+    }
+    const fs::path file = dir / name / (name + (storage == "mcap" ? "_0.mcap" : "_0.db3"));
+    CHECK(fs::is_regular_file(dir / name / "metadata.yaml"));
+    REQUIRE(fs::is_regular_file(file));
+    for (const fs::path& path : {dir / name, file}) {  // the folder, or its file alone
+      Ros2BagSource bag(path);
+      CHECK(bag.info().width == 240);
+      CHECK(bag.info().height == 180);
+      CHECK(bag.info().has_events);
+      CHECK(bag.info().has_imu);
+      CHECK(bag.info().has_frames);
+      CHECK(bag.info().has_ground_truth);
+      CHECK(bag.topics().events == "/dvs/events");
+      CHECK(bag.storage() == storage);
+      const Batch from_bag = readAll(bag);
+      efio::test::checkSame(from_bag, all);
+      efio::test::checkSame(from_bag, from_ecd);
+    }
   }
 }
 
@@ -94,6 +102,56 @@ TEST_CASE("the real ROS 2 bag of the Prophesee-driver recording gives the upstre
     CHECK(c.sum_us == 2885601049874u);
     CHECK(source.packetCounts().packets == 517);
     CHECK(source.packetCounts().evt3.cd() == c.events);
+  }
+}
+
+TEST_CASE("the real ROS 2 bag in MCAP of an iniVation camera (libcaer_cmp) gives the upstream counts", "[rosbag2][real-data]") {
+  const fs::path folder = kRealBags / "test_events_2";
+  if (!fs::exists(folder)) {
+    WARN("real-data bag not found beside the checkout; skipped");
+    return;
+  }
+  for (const fs::path& path : {folder, folder / "test_events_2_0.mcap"}) {
+    Ros2BagSource source(path);
+    CHECK(source.storage() == "mcap");
+    CHECK(source.info().width == 346);
+    CHECK(source.info().height == 260);
+    const auto c = efio::test::countRealBag(source);
+    // ros-event-camera/event_camera_py's tests/test_2.py: 360 223 OFF, 211 043 ON, no
+    // triggers, the first sensor time 1 744 227 144 732 712 µs (the first packet's
+    // time_base) and the sum of the events' µs since it.
+    CHECK(c.off == 360223);
+    CHECK(c.on == 211043);
+    CHECK(c.rising + c.falling == 0);
+    CHECK(c.sum_us - c.events * 1744227144732712u == 335555680277u);  // modulo 2^64, exact
+    CHECK(source.packetCounts().packets == 100);
+    CHECK(source.packetCounts().libcaer_cmp.cd() == c.events);
+    CHECK(source.packetCounts().libcaer_cmp.outside_sensor == 0);
+  }
+}
+
+TEST_CASE("MCAP files written without efio (stored, LZ4 and Zstd chunks) read exactly", "[rosbag2]") {
+  // tests/data/mcap/make_small_mcap.py: from the specification, compressed by the lz4 and
+  // zstd tools, with the summary that names the topics.
+  for (const char* name : {"small-stored.mcap", "small-lz4.mcap", "small-zstd.mcap"}) {
+    INFO(name);
+    Ros2BagSource source(efio::test::sourcePath(std::string("tests/data/mcap/") + name));
+    CHECK(source.storage() == "mcap");
+    CHECK(source.info().width == 240);
+    CHECK(source.info().height == 180);
+    const Batch all = readAll(source);
+    REQUIRE(all.imu.size() == 4);
+    REQUIRE(all.events.size() == 12);
+    for (int k = 0; k < 4; ++k) {
+      const efio::Timestamp t = 1'000'000'000 + k * 1'000'000LL;
+      CHECK(all.imu[static_cast<std::size_t>(k)].t == t);
+      CHECK(all.imu[static_cast<std::size_t>(k)].gyro == Eigen::Vector3d(0.01, 0.02, 0.03));
+      CHECK(all.imu[static_cast<std::size_t>(k)].acc == Eigen::Vector3d(0, 0, 9.81));
+      const auto at = static_cast<std::size_t>(3 * k);
+      CHECK(all.events[at] == efio::Event{t - 3000, 3, 4, true});
+      CHECK(all.events[at + 1] == efio::Event{t - 2000, 200, 100, false});
+      CHECK(all.events[at + 2] == efio::Event{t - 1000, 239, 179, true});
+    }
   }
 }
 
@@ -164,7 +222,8 @@ TEST_CASE("bad ROS 2 bags give a clear error naming the file, field or topic", "
                                                  "efio reads uncompressed bags (ros2 bag convert can decompress it)");
     writeText(meta, "rosbag2_bagfile_information:\n  storage_identifier: foo\n  relative_file_paths: [meta_0.db3]\n");
     CHECK_THROWS_WITH(Ros2BagSource(bag),
-                      (bag / "meta_0.db3").string() + ": ROS 2 bag storage 'foo' is not supported (efio reads sqlite3)");
+                      (bag / "meta_0.db3").string() + ": ROS 2 bag storage 'foo' is not supported (efio reads sqlite3 and "
+                                                    "mcap)");
   }
   SECTION("a file that is not SQLite, or SQLite without a bag's tables") {
     const fs::path bag = dir / "notdb";
@@ -213,7 +272,7 @@ TEST_CASE("bad ROS 2 bags give a clear error naming the file, field or topic", "
       imu.header.stamp = 999'000'000;  // stamped earlier, recorded later
       w.writeMessage("/dvs/imu", efio::bag::kImuType, 1'010'000'000, efio::bag::encode<Wire::cdr>(imu));
       auto bytes = efio::bag::encode<Wire::cdr>(imu);
-      bytes.resize(bytes.size() - 10);
+      bytes.erase(bytes.end() - 10, bytes.end());
       w.writeMessage("/dvs/imu", efio::bag::kImuType, 1'020'000'000, bytes);
     }
     {
@@ -257,6 +316,39 @@ TEST_CASE("bad ROS 2 bags give a clear error naming the file, field or topic", "
     image.width = 3;
     image.step = 3;
     fails("step", image, "image step 3 is less than its width 3 x 3 bytes of rgb8");
+  }
+  SECTION("MCAP: not MCAP, cut, a record beyond the file, a corrupt or unknown chunk compression") {
+    const fs::path bag = dir / "mcap";
+    {
+      Ros2BagWriter w(bag, 240, 180, {"mcap", "zstd", efio::bag::kEcdTopics, 64 * 1024});
+      efio::test::writeSliced(w, efio::test::smallSequence());
+    }
+    const fs::path file = bag / "mcap_0.mcap";
+    std::ifstream in(file, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const fs::path bad = dir / "bad.mcap";
+    const auto write = [&](const std::string& b) { std::ofstream(bad, std::ios::binary) << b; };
+    write("not an mcap file at all");
+    CHECK_THROWS_WITH(Ros2BagSource(bad), bad.string() + ": not an MCAP file (no MCAP magic at its start)");
+    write(bytes.substr(0, bytes.size() / 2));  // no footer: the topics from a pass over the data
+    CHECK_THROWS_WITH(readAll(*std::make_unique<Ros2BagSource>(bad)), Catch::StartsWith(bad.string() + ": byte "));
+    // The first record after the magic is the header (op, u64 length): a length past the end.
+    std::string beyond = bytes;
+    beyond[9 + 7] = '\x7f';
+    write(beyond);
+    CHECK_THROWS_WITH(Ros2BagSource(bad), Catch::Contains(": byte 8: record of ") && Catch::EndsWith(" bytes beyond the end of the file"));
+    // The first chunk: its compression name "zstd" turned into "zstx", then its data spoilt.
+    const auto at = bytes.find("zstd");
+    REQUIRE(at != std::string::npos);
+    std::string unknown = bytes;
+    unknown[at + 3] = 'x';
+    write(unknown);
+    CHECK_THROWS_WITH(readAll(*std::make_unique<Ros2BagSource>(bad)),
+                      Catch::Contains("chunk compression 'zstx' is not supported (efio reads lz4, zstd and none)"));
+    std::string corrupt = bytes;
+    for (std::size_t i = at + 4 + 8; i < at + 4 + 8 + 64; ++i) corrupt[i] = '\x55';
+    write(corrupt);
+    CHECK_THROWS_WITH(readAll(*std::make_unique<Ros2BagSource>(bad)), Catch::Contains(": corrupt Zstd chunk ("));
   }
   SECTION("a topic serialised otherwise than as CDR") {
     const fs::path bag = dir / "json";

@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <string_view>
 
 #include "efio/core/error.hpp"
 #include "efio/core/time.hpp"
@@ -52,8 +53,9 @@ struct Evt3Counts {
 /// from the data's start, its type, and the encoding ("EVT 3.0").
 [[noreturn]] inline void throwUnknownWord(const std::string& where, std::uint64_t word, unsigned type, const char* encoding) {
   static const char* hex = "0123456789ABCDEF";
+  const bool vowel = std::string_view("AEIOUaeiou").find(encoding[0]) != std::string_view::npos;
   throw DataError((where.empty() ? std::string() : where + ": ") + "word " + std::to_string(word) + ": type 0x" + hex[type & 0xF] +
-                  " is not an " + encoding + " word (is the data " + encoding + "?)");
+                  " is not " + (vowel ? "an " : "a ") + encoding + " word (is the data " + encoding + "?)");
 }
 
 class Evt3Decoder {

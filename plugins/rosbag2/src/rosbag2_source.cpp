@@ -15,6 +15,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr char kSqliteMagic[] = "SQLite format 3";  // and its NUL: 16 bytes
+constexpr char kMcapMagic[] = "\x89MCAP0\r\n";       // 8 bytes
 
 std::string fileStart(const fs::path& path, std::size_t n) {
   std::ifstream in(path, std::ios::binary);
@@ -25,6 +26,7 @@ std::string fileStart(const fs::path& path, std::size_t n) {
 }
 
 bool isSqlite(const fs::path& path) { return fileStart(path, 16) == std::string(kSqliteMagic, 16); }
+bool isMcap(const fs::path& path) { return fileStart(path, 8) == std::string(kMcapMagic, 8); }
 
 struct BagFile {
   fs::path path;
@@ -34,6 +36,7 @@ struct BagFile {
 // The storage a file's extension or first bytes imply, "" when neither says.
 std::string storageOf(const fs::path& file) {
   if (file.extension() == ".db3" || isSqlite(file)) return "sqlite3";
+  if (file.extension() == ".mcap" || isMcap(file)) return "mcap";
   return "";
 }
 
@@ -76,8 +79,9 @@ std::vector<BagFile> readMetadata(const fs::path& folder) {
 
 std::unique_ptr<ros2::Storage> openStorage(const BagFile& f) {
   if (f.storage == "sqlite3") return ros2::openSqlite(f.path.string());
+  if (f.storage == "mcap") return ros2::openMcap(f.path.string());
   throw FileError(f.path.string(), f.storage.empty() ? std::string("cannot tell the storage of this ROS 2 bag file")
-                                                     : "ROS 2 bag storage '" + f.storage + "' is not supported (efio reads sqlite3)");
+                                                     : "ROS 2 bag storage '" + f.storage + "' is not supported (efio reads sqlite3 and mcap)");
 }
 
 }  // namespace
@@ -122,7 +126,7 @@ struct Ros2BagSource::Impl {
 
 bool Ros2BagSource::detect(const fs::path& path) {
   if (fs::is_directory(path)) return fs::is_regular_file(path / "metadata.yaml");
-  return fs::is_regular_file(path) && isSqlite(path);
+  return fs::is_regular_file(path) && (isSqlite(path) || isMcap(path));
 }
 
 Ros2BagSource::Ros2BagSource(const fs::path& path, Ros2BagOptions options) : impl_(std::make_unique<Impl>()) {

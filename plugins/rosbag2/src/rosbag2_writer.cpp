@@ -1,7 +1,5 @@
 #include "efio/plugins/rosbag2/rosbag2_writer.hpp"
 
-#include <sqlite3.h>
-
 #include <algorithm>
 #include <fstream>
 #include <limits>
@@ -10,31 +8,15 @@
 #include <yaml-cpp/yaml.h>
 
 #include "efio/core/error.hpp"
+#include "storage_writer.hpp"
 
 namespace efio::bag {
 namespace fs = std::filesystem;
 
 namespace {
 
-// The tables of rosbag2's sqlite3 storage (its schema version 4, as Iron and later write).
-constexpr const char* kSchema = R"sql(
-PRAGMA journal_mode = MEMORY;
-PRAGMA synchronous = OFF;
-CREATE TABLE schema(schema_version INTEGER PRIMARY KEY, ros_distro TEXT NOT NULL);
-CREATE TABLE metadata(id INTEGER PRIMARY KEY, metadata_version INTEGER NOT NULL, metadata TEXT NOT NULL);
-CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
-                    serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL,
-                    type_description_hash TEXT NOT NULL);
-CREATE TABLE message_definitions(id INTEGER PRIMARY KEY, topic_type TEXT NOT NULL, encoding TEXT NOT NULL,
-                                 encoded_message_definition TEXT NOT NULL, type_description_hash TEXT NOT NULL);
-CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL, data BLOB NOT NULL);
-CREATE INDEX timestamp_idx ON messages (timestamp ASC);
-INSERT INTO schema VALUES (4, 'efio');
-BEGIN;
-)sql";
-
 struct TopicRecord {
-  std::int64_t id = 0;
+  std::uint16_t id = 0;
   std::string type;
   std::uint64_t count = 0;
 };
@@ -43,44 +25,27 @@ struct TopicRecord {
 
 struct Ros2BagWriter::Impl {
   fs::path folder, file;
-  std::unique_ptr<sqlite3, decltype(&sqlite3_close)> db{nullptr, sqlite3_close};
-  std::unique_ptr<sqlite3_stmt, decltype(&sqlite3_finalize)> insert{nullptr, sqlite3_finalize};
+  std::string storage;
+  std::unique_ptr<ros2::StorageWriter> writer;
   int width = 0, height = 0;
   Topics topics;
   std::map<std::string, TopicRecord> records;  // by topic name
   Timestamp first = std::numeric_limits<Timestamp>::max(), last = std::numeric_limits<Timestamp>::min();
   bool open = false;
 
-  [[noreturn]] void fail(const std::string& what) const {
-    throw FileError(file.string(), "cannot write ROS 2 bag: " + what + ": " + (db ? sqlite3_errmsg(db.get()) : "out of memory"));
-  }
-  void exec(const std::string& sql) {
-    if (sqlite3_exec(db.get(), sql.c_str(), nullptr, nullptr, nullptr) != SQLITE_OK) fail("SQL");
-  }
-
   void put(const std::string& topic, const RosType& type, Timestamp t, const std::vector<std::uint8_t>& bytes) {
     auto [it, added] = records.try_emplace(topic);
     TopicRecord& r = it->second;
     if (added) {
-      r.id = static_cast<std::int64_t>(records.size());
+      if (records.size() > std::numeric_limits<std::uint16_t>::max())
+        throw ConfigError(file.string() + ": more than 65535 topics");
+      r.id = static_cast<std::uint16_t>(records.size());
       r.type = ros2Name(type);
-      sqlite3_stmt* q = nullptr;
-      if (sqlite3_prepare_v2(db.get(), "INSERT INTO topics VALUES (?, ?, ?, 'cdr', '', '')", -1, &q, nullptr) != SQLITE_OK)
-        fail("SQL");
-      const std::unique_ptr<sqlite3_stmt, decltype(&sqlite3_finalize)> statement(q, sqlite3_finalize);
-      sqlite3_bind_int64(q, 1, r.id);
-      sqlite3_bind_text(q, 2, topic.c_str(), -1, SQLITE_TRANSIENT);
-      sqlite3_bind_text(q, 3, r.type.c_str(), -1, SQLITE_TRANSIENT);
-      if (sqlite3_step(q) != SQLITE_DONE) fail("adding topic '" + topic + "'");
+      writer->addTopic(r.id, topic, r.type, type.definition);
     } else if (r.type != ros2Name(type)) {
       throw ConfigError(file.string() + ": topic '" + topic + "' written with type " + ros2Name(type) + " after " + r.type);
     }
-    sqlite3_stmt* q = insert.get();
-    sqlite3_reset(q);
-    sqlite3_bind_int64(q, 1, r.id);
-    sqlite3_bind_int64(q, 2, t);
-    sqlite3_bind_blob64(q, 3, bytes.data(), bytes.size(), SQLITE_STATIC);
-    if (sqlite3_step(q) != SQLITE_DONE) fail("adding a message");
+    writer->write(r.id, t, bytes);
     ++r.count;
     first = std::min(first, t);
     last = std::max(last, t);
@@ -93,7 +58,7 @@ struct Ros2BagWriter::Impl {
     YAML::Emitter y;
     y << YAML::BeginMap << YAML::Key << "rosbag2_bagfile_information" << YAML::Value << YAML::BeginMap;
     y << YAML::Key << "version" << YAML::Value << 8;
-    y << YAML::Key << "storage_identifier" << YAML::Value << "sqlite3";
+    y << YAML::Key << "storage_identifier" << YAML::Value << storage;
     y << YAML::Key << "duration" << YAML::Value << YAML::BeginMap << YAML::Key << "nanoseconds" << YAML::Value << duration
       << YAML::EndMap;
     y << YAML::Key << "starting_time" << YAML::Value << YAML::BeginMap << YAML::Key << "nanoseconds_since_epoch"
@@ -125,27 +90,24 @@ struct Ros2BagWriter::Impl {
   }
 };
 
-Ros2BagWriter::Ros2BagWriter(const fs::path& path, int width, int height, Topics topics) : impl_(std::make_unique<Impl>()) {
+Ros2BagWriter::Ros2BagWriter(const fs::path& path, int width, int height, Ros2BagWriterOptions options)
+    : impl_(std::make_unique<Impl>()) {
   auto& s = *impl_;
+  if (options.storage != "sqlite3" && options.storage != "mcap")
+    throw ConfigError("ROS 2 bag storage '" + options.storage + "': use sqlite3 or mcap");
+  if (options.storage == "sqlite3" && !options.compression.empty())
+    throw ConfigError("ROS 2 bag compression '" + options.compression + "' is for MCAP chunks, not sqlite3");
   s.folder = path;
-  s.file = path / (path.filename().string() + "_0.db3");
+  s.storage = options.storage;
+  s.file = path / (path.filename().string() + (s.storage == "mcap" ? "_0.mcap" : "_0.db3"));
   s.width = width;
   s.height = height;
-  s.topics = std::move(topics);
+  s.topics = std::move(options.topics);
   if (fs::exists(path)) throw FileError(path.string(), "exists already: a ROS 2 bag is written to a new folder");
   std::error_code ec;
   fs::create_directories(path, ec);
   if (ec) throw FileError(path.string(), "cannot create the bag folder: " + ec.message());
-  sqlite3* db = nullptr;
-  const int rc = sqlite3_open_v2(s.file.string().c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
-  s.db.reset(db);
-  if (rc != SQLITE_OK) s.fail("cannot create");
-  s.exec(kSchema);
-  sqlite3_stmt* q = nullptr;
-  if (sqlite3_prepare_v2(s.db.get(), "INSERT INTO messages (topic_id, timestamp, data) VALUES (?, ?, ?)", -1, &q, nullptr) !=
-      SQLITE_OK)
-    s.fail("SQL");
-  s.insert.reset(q);
+  s.writer = s.storage == "mcap" ? ros2::createMcap(s.file, options.compression, options.chunk_bytes) : ros2::createSqlite(s.file);
   s.open = true;
 }
 
@@ -210,9 +172,7 @@ void Ros2BagWriter::close() {
   auto& s = *impl_;
   if (!s.open) return;
   s.open = false;
-  s.insert.reset();
-  s.exec("COMMIT;");
-  s.db.reset();
+  s.writer->close();
   s.writeMetadata();
 }
 

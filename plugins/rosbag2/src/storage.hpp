@@ -35,5 +35,7 @@ class Storage {
 
 /// Opens a SQLite (.db3) bag file read-only; throws a FileError naming it.
 std::unique_ptr<Storage> openSqlite(const std::string& path);
+/// Opens an MCAP (.mcap) bag file; throws a FileError naming it.
+std::unique_ptr<Storage> openMcap(const std::string& path);
 
 }  // namespace efio::bag::ros2

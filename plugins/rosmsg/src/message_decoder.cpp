@@ -216,8 +216,24 @@ void MessageDecoder::decodePacket(const EventPacketMsg& msg, const std::string& 
       const auto x = static_cast<std::uint16_t>((w >> 32) & 0xFFFFu), y = static_cast<std::uint16_t>((w >> 48) & 0x7FFFu);
       addEvent({onBagClock(msg.time_base + (w & 0xFFFFFFFFu), msg.header.stamp), x, y, (w >> 63) != 0}, topic, index, b);
     }
+  } else if (msg.encoding == "libcaer_cmp") {
+    // time_base: the packet's start in ns of sensor time (the message's definition: event
+    // time = time_base + the decoded time, µs here).
+    if (msg.events.size() % 2 != 0)
+      fail(topic, index, "libcaer_cmp packet of " + std::to_string(msg.events.size()) + " bytes, not a whole number of 16-bit words");
+    if (!libcaer_cmp_) libcaer_cmp_.emplace(width_, height_);
+    libcaer_cmp_->decode(
+        msg.events,
+        [&](std::uint64_t dt_us, std::uint16_t x, std::uint16_t y, bool on) {
+          std::uint64_t ns = 0;  // dt_us < 2^24: only time_base can overflow
+          if (__builtin_add_overflow(msg.time_base, dt_us * 1000, &ns))
+            throw DecodeError("event time beyond 64-bit ns (time_base " + std::to_string(msg.time_base) + ")");
+          addEvent({onBagClock(ns, msg.header.stamp), x, y, on}, topic, index, b);
+        },
+        path_ + ": topic '" + topic + "' message " + std::to_string(index));
+    packet_counts_.libcaer_cmp = libcaer_cmp_->counts();
   } else {
-    fail(topic, index, "event encoding '" + msg.encoding + "' is not supported (efio reads evt3 and mono)");
+    fail(topic, index, "event encoding '" + msg.encoding + "' is not supported (efio reads evt3, libcaer_cmp and mono)");
   }
 }
 

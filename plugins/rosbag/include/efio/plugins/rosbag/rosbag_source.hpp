@@ -1,6 +1,6 @@
 #pragma once
 // A Source for ROS1 bags, by default laid out like the Event Camera Dataset bags:
-//   /dvs/events       dvs_msgs/EventArray, or event_camera_msgs/EventPacket (evt3, mono)
+//   /dvs/events       dvs_msgs/EventArray, or event_camera_msgs/EventPacket (evt3, libcaer_cmp, mono)
 //   /dvs/image_raw    sensor_msgs/Image (mono8, mono16, rgb8, bgr8, rgba8, bgra8 -> grey)
 //   /dvs/imu          sensor_msgs/Imu
 //   /optitrack/davis  geometry_msgs/PoseStamped (ground truth, optional)

@@ -1,7 +1,7 @@
 #pragma once
 // A Source for ROS 2 bags: a bag folder (metadata.yaml naming its files and their
-// storage) or one of its files, stored in SQLite (.db3). Messages are CDR-serialised
-// event_camera_msgs/msg/EventPacket (evt3, mono) or dvs_msgs/msg/EventArray,
+// storage) or one of its files, stored in SQLite (.db3) or MCAP (.mcap). Messages are
+// CDR-serialised event_camera_msgs/msg/EventPacket (evt3, libcaer_cmp, mono) or dvs_msgs/msg/EventArray,
 // sensor_msgs/msg/Imu, sensor_msgs/msg/Image and geometry_msgs/msg/PoseStamped (ground
 // truth), decoded by the same code as ROS 1 bags (plugins/rosmsg); topics are chosen as
 // there (ECD names, else by type, else Topics). Read one message at a time: memory bounded.
@@ -32,7 +32,7 @@ class Ros2BagSource final : public Source {
   Ros2BagSource(const Ros2BagSource&) = delete;
   Ros2BagSource& operator=(const Ros2BagSource&) = delete;
 
-  /// A folder holding metadata.yaml, or a SQLite file.
+  /// A folder holding metadata.yaml, or a SQLite or MCAP file.
   static bool detect(const std::filesystem::path& path);
 
   const SourceInfo& info() const override { return info_; }
@@ -40,7 +40,7 @@ class Ros2BagSource final : public Source {
   DropCounts dropped() const override;
   /// The topics read (after the automatic choice), empty for a stream the bag lacks.
   const Topics& topics() const;
-  /// The storage of the bag's files ("sqlite3") and the files read, in order.
+  /// The storage of the bag's files ("sqlite3", "mcap") and the files read, in order.
   const std::string& storage() const;
   const std::vector<std::filesystem::path>& files() const;
   const PacketCounts& packetCounts() const;

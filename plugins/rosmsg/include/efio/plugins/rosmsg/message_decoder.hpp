@@ -11,6 +11,7 @@
 
 #include "efio/core/source.hpp"
 #include "efio/io/evt3.hpp"
+#include "efio/io/libcaer_cmp.hpp"
 #include "efio/plugins/rosmsg/messages.hpp"
 
 namespace efio::bag {
@@ -26,6 +27,7 @@ inline const Topics kEcdTopics{"/dvs/events", "/dvs/image_raw", "/dvs/imu", "/op
 struct PacketCounts {
   std::uint64_t packets = 0;  ///< event_camera_msgs/EventPacket messages
   io::Evt3Counts evt3;        ///< of the evt3 packets: triggers, skipped words and events
+  io::LibcaerCmpCounts libcaer_cmp;  ///< of the libcaer_cmp packets
   /// Host minus sensor time (ns): the packets' events are in sensor time, which the first
   /// packet's header stamp puts on the bag's clock (the stamp taken as its first event's time).
   std::optional<Duration> clock_offset;
@@ -81,6 +83,7 @@ class MessageDecoder {
   DropCounts dropped_;
   std::string encoding_;  // of the first packet: every packet must have it
   std::optional<io::Evt3Decoder> evt3_;
+  std::optional<io::LibcaerCmpDecoder> libcaer_cmp_;
   PacketCounts packet_counts_;
   std::vector<io::ExternalTrigger> triggers_;
 };
