@@ -11,11 +11,12 @@
 #include "efio/plugins/rosbag/rosbag_writer.hpp"
 #include "../test_helpers.hpp"
 #include "fixtures.hpp"
-#include "real_bag_counts.hpp"
+#include "bag_fixtures.hpp"
 
 using efio::Batch;
 using efio::readAll;
 using efio::test::littleEndian;
+using efio::test::packet;
 using efio::test::checkSame;
 using efio::test::smallSequence;
 using efio::test::writeSliced;
@@ -206,16 +207,6 @@ TEST_CASE("bad bags give a clear error naming the bag and topic", "[rosbag]") {
 }
 
 namespace {
-
-efio::bag::EventPacketMsg packet(efio::Timestamp stamp, const std::string& encoding, std::vector<std::uint8_t> events) {
-  efio::bag::EventPacketMsg m;
-  m.header.stamp = stamp;
-  m.width = 640;
-  m.height = 480;
-  m.encoding = encoding;
-  m.events = std::move(events);
-  return m;
-}
 
 void writePackets(const std::string& path, const std::string& topic, const std::vector<efio::bag::EventPacketMsg>& packets) {
   RosbagWriter w(path, 640, 480);

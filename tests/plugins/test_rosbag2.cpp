@@ -13,7 +13,7 @@
 #include "efio/plugins/rosbag2/rosbag2_writer.hpp"
 #include "../test_helpers.hpp"
 #include "fixtures.hpp"
-#include "real_bag_counts.hpp"
+#include "bag_fixtures.hpp"
 
 using efio::Batch;
 using efio::readAll;
@@ -21,6 +21,7 @@ using efio::bag::Ros2BagSource;
 using efio::bag::Ros2BagWriter;
 using efio::bag::Wire;
 using efio::test::littleEndian;
+using efio::test::packet;
 namespace fs = std::filesystem;
 
 namespace {
@@ -28,16 +29,6 @@ namespace {
 const fs::path kRealBags = efio::test::sourcePath("../shared/reference/real-data/rosbag2-event-packet");
 
 void writeText(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
-
-efio::bag::EventPacketMsg packet(efio::Timestamp stamp, const std::string& encoding, std::vector<std::uint8_t> events) {
-  efio::bag::EventPacketMsg m;
-  m.header.stamp = stamp;
-  m.width = 640;
-  m.height = 480;
-  m.encoding = encoding;
-  m.events = std::move(events);
-  return m;
-}
 
 }  // namespace
 

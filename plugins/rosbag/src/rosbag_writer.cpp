@@ -4,6 +4,7 @@
 
 #include <rosbag/bag.h>
 
+#include "efio/plugins/rosmsg/batch_encoder.hpp"
 #include "efio/plugins/rosmsg/messages.hpp"
 #include "raw_message.hpp"
 
@@ -52,40 +53,11 @@ RosbagWriter::~RosbagWriter() {
 void RosbagWriter::write(const Batch& batch) {
   auto& s = *impl_;
   try {
-    for (const auto& [begin, end] : eventSlices(batch.events, kEventMessageSpan)) {
-      EventArrayMsg m;
-      m.header = s.header(batch.events[end - 1].t);
-      m.height = static_cast<std::uint32_t>(s.height);
-      m.width = static_cast<std::uint32_t>(s.width);
-      m.events.assign(batch.events.begin() + static_cast<std::ptrdiff_t>(begin),
-                      batch.events.begin() + static_cast<std::ptrdiff_t>(end));
-      s.put(s.topics.events, kEventArrayType, m.header.stamp, encode(m));
-    }
-    for (const auto& x : batch.imu) {
-      ImuMsg m;
-      m.header = s.header(x.t);
-      m.linear_acceleration = x.acc;
-      m.angular_velocity = x.gyro;
-      s.put(s.topics.imu, kImuType, x.t, encode(m));
-    }
-    for (const auto& f : batch.frames) {
-      ImageMsg m;
-      m.header = s.header(f.t);
-      m.height = static_cast<std::uint32_t>(f.image.rows);
-      m.width = static_cast<std::uint32_t>(f.image.cols);
-      m.encoding = "mono8";
-      m.step = m.width;
-      const cv::Mat c = f.image.isContinuous() ? f.image : f.image.clone();
-      m.data.assign(c.data, c.data + c.total());
-      s.put(s.topics.image, kImageType, f.t, encode(m));
-    }
-    for (const auto& g : batch.ground_truth) {
-      PoseStampedMsg m;
-      m.header = s.header(g.t);
-      m.position = g.pose.translation();
-      m.orientation = g.pose.quaternion();
-      s.put(s.topics.pose, kPoseStampedType, g.t, encode(m));
-    }
+    encodeBatch<Wire::ros1>(
+        batch, s.width, s.height, s.topics, [&](Timestamp t) { return s.header(t); },
+        [&](const std::string& topic, const RosType& type, Timestamp t, std::vector<std::uint8_t> bytes) {
+          s.put(topic, type, t, std::move(bytes));
+        });
   } catch (const ::rosbag::BagException& e) {
     throw FileError(s.path, std::string("cannot write ROS bag: ") + e.what());
   }

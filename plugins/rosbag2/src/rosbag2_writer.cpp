@@ -8,6 +8,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "efio/core/error.hpp"
+#include "efio/plugins/rosmsg/batch_encoder.hpp"
 #include "storage_writer.hpp"
 
 namespace efio::bag {
@@ -122,44 +123,11 @@ Ros2BagWriter::~Ros2BagWriter() {
 void Ros2BagWriter::write(const Batch& batch) {
   auto& s = *impl_;
   if (!s.open) throw ConfigError(s.folder.string() + ": ROS 2 bag written after close()");
-  Header header{0, 0, "dvs"};
-  for (const auto& [begin, end] : eventSlices(batch.events, kEventMessageSpan)) {
-    EventArrayMsg m;
-    m.header = header;
-    m.header.stamp = batch.events[end - 1].t;
-    m.height = static_cast<std::uint32_t>(s.height);
-    m.width = static_cast<std::uint32_t>(s.width);
-    m.events.assign(batch.events.begin() + static_cast<std::ptrdiff_t>(begin), batch.events.begin() + static_cast<std::ptrdiff_t>(end));
-    s.put(s.topics.events, kEventArrayType, m.header.stamp, encode<Wire::cdr>(m));
-  }
-  for (const auto& x : batch.imu) {
-    ImuMsg m;
-    m.header = header;
-    m.header.stamp = x.t;
-    m.linear_acceleration = x.acc;
-    m.angular_velocity = x.gyro;
-    s.put(s.topics.imu, kImuType, x.t, encode<Wire::cdr>(m));
-  }
-  for (const auto& f : batch.frames) {
-    ImageMsg m;
-    m.header = header;
-    m.header.stamp = f.t;
-    m.height = static_cast<std::uint32_t>(f.image.rows);
-    m.width = static_cast<std::uint32_t>(f.image.cols);
-    m.encoding = "mono8";
-    m.step = m.width;
-    const cv::Mat c = f.image.isContinuous() ? f.image : f.image.clone();
-    m.data.assign(c.data, c.data + c.total());
-    s.put(s.topics.image, kImageType, f.t, encode<Wire::cdr>(m));
-  }
-  for (const auto& g : batch.ground_truth) {
-    PoseStampedMsg m;
-    m.header = header;
-    m.header.stamp = g.t;
-    m.position = g.pose.translation();
-    m.orientation = g.pose.quaternion();
-    s.put(s.topics.pose, kPoseStampedType, g.t, encode<Wire::cdr>(m));
-  }
+  encodeBatch<Wire::cdr>(
+      batch, s.width, s.height, s.topics, [](Timestamp t) { return Header{0, t, "dvs"}; },
+      [&](const std::string& topic, const RosType& type, Timestamp t, const std::vector<std::uint8_t>& bytes) {
+        s.put(topic, type, t, bytes);
+      });
 }
 
 void Ros2BagWriter::writeMessage(const std::string& topic, const RosType& type, Timestamp t,

@@ -1,7 +1,9 @@
 #pragma once
-// Counting the events and triggers of the real Prophesee-driver recording
-// (real-data/rosbag-event-packet, rosbag2-event-packet), as its upstream tests count them.
+// Fixtures of the ROS 1 and ROS 2 bag tests: an event packet, and counting the events and
+// triggers of the real recordings (real-data/rosbag-event-packet, rosbag2-event-packet) as
+// their upstream tests count them.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -9,6 +11,17 @@
 #include "efio/plugins/rosmsg/message_decoder.hpp"
 
 namespace efio::test {
+
+/// An event_camera_msgs/EventPacket of a 640x480 sensor.
+inline bag::EventPacketMsg packet(Timestamp stamp, const std::string& encoding, std::vector<std::uint8_t> events) {
+  bag::EventPacketMsg m;
+  m.header.stamp = stamp;
+  m.width = 640;
+  m.height = 480;
+  m.encoding = encoding;
+  m.events = std::move(events);
+  return m;
+}
 
 struct RealBagCounts {
   std::uint64_t on = 0, off = 0, rising = 0, falling = 0;
