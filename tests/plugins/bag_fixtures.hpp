@@ -54,4 +54,17 @@ RealBagCounts countRealBag(BagSource& source) {
   return c;
 }
 
+/// The upstream counts of the Prophesee-driver recording `test_events_1`, the same in its
+/// ROS 1 and ROS 2 bags: ros-event-camera/event_camera_py's tests/test_1.py decodes 218 291
+/// OFF, 125 183 ON, 2 078 triggers of edge 0 and the sum of all the times. It also states
+/// 2 078 of edge 1 but never checks them (its falling check compares the rising count); the
+/// sum it does check holds only with 2 079 here.
+inline void checkTestEvents1(const RealBagCounts& c) {
+  CHECK(c.off == 218291);
+  CHECK(c.on == 125183);
+  CHECK(c.falling == 2078);
+  CHECK(c.rising == 2079);
+  CHECK(c.sum_us == 2885601049874u);
+}
+
 }  // namespace efio::test

@@ -314,14 +314,6 @@ TEST_CASE("the real Prophesee-driver bag (evt3 packets) decodes to the upstream 
   CHECK(source.info().height == 480);
   CHECK_FALSE(source.info().has_imu);
   const auto c = efio::test::countRealBag(source);
-  // ros-event-camera/event_camera_py's tests/test_1.py, on the same recording: 218 291 OFF,
-  // 125 183 ON, 2 078 triggers of edge 0 and the sum of all the times. It also states 2 078
-  // of edge 1 but never checks them (its falling check compares the rising count); the
-  // sum it does check holds only with 2 079 here.
-  CHECK(c.off == 218291);
-  CHECK(c.on == 125183);
-  CHECK(c.falling == 2078);
-  CHECK(c.rising == 2079);
-  CHECK(c.sum_us == 2885601049874u);
+  efio::test::checkTestEvents1(c);
   CHECK(source.packetCounts().evt3.cd() == c.events);
 }

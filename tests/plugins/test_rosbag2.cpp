@@ -86,11 +86,7 @@ TEST_CASE("the real ROS 2 bag of the Prophesee-driver recording gives the upstre
     CHECK(source.topics().events == "/event_camera/events");
     CHECK_FALSE(source.info().has_imu);
     const auto c = efio::test::countRealBag(source);
-    CHECK(c.off == 218291);
-    CHECK(c.on == 125183);
-    CHECK(c.falling == 2078);
-    CHECK(c.rising == 2079);
-    CHECK(c.sum_us == 2885601049874u);
+    efio::test::checkTestEvents1(c);
     CHECK(source.packetCounts().packets == 517);
     CHECK(source.packetCounts().evt3.cd() == c.events);
   }
