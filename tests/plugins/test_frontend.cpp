@@ -2,11 +2,13 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <memory>
 #include <random>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/video/tracking.hpp>
 
 #include "efio/events/event_frame.hpp"
 #include "efio/events/window.hpp"
@@ -156,6 +158,48 @@ TEST_CASE("frontend on motion-compensated event frames: sub-0.7 px tracks", "[fr
   CHECK(e.median_error < 0.7);
   CHECK(e.median_length >= 3);  // event frames differ window to window: tracks are shorter
   if (const char* dir = std::getenv("EFIO_PICTURES")) cv::imwrite(std::string(dir) + "/tracks_events.png", picture);
+}
+
+TEST_CASE("the KLT on images prepared once gives OpenCV's own result on the plain images, bit for bit", "[frontend][sim]") {
+  const Sequence& s = sequence();
+  const PyramidalKlt klt;
+  const auto& p = klt.params();
+  std::size_t compared = 0;
+  for (std::size_t k : {10u, 30u, 50u}) {
+    const cv::Mat& prev = s.frames[k].image;
+    const cv::Mat& next = s.frames[k + 2].image;
+    std::vector<Eigen::Vector2f> corners;
+    FastGridDetector{}.detect(prev, {}, corners);
+    REQUIRE(corners.size() >= 20);
+    // OpenCV building the pyramids itself, forward and backward.
+    std::vector<cv::Point2f> p0, p1, back;
+    for (const auto& c : corners) p0.emplace_back(c.x(), c.y());
+    std::vector<unsigned char> st1, st2;
+    std::vector<float> err;
+    const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, p.iterations, p.epsilon);
+    cv::calcOpticalFlowPyrLK(prev, next, p0, p1, st1, err, cv::Size(p.patch, p.patch), p.levels - 1, term);
+    back = p0;
+    cv::calcOpticalFlowPyrLK(next, prev, p1, back, st2, err, cv::Size(p.patch, p.patch), p.levels - 1, term,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    // The tracker on prepared images, reused for a second pair as the frontend does.
+    PyramidalKlt::Prepared a, b;
+    klt.prepare(s.frames[k + 1].image, a);
+    klt.prepare(prev, a);
+    klt.prepare(next, b);
+    std::vector<Eigen::Vector2f> to;
+    std::vector<bool> ok;
+    klt.track(a, b, corners, to, ok);
+    REQUIRE(to.size() == corners.size());
+    for (std::size_t i = 0; i < corners.size(); ++i) {
+      CHECK(to[i].x() == p1[i].x);
+      CHECK(to[i].y() == p1[i].y);
+      const bool inside = p1[i].x >= p.border && p1[i].y >= p.border && p1[i].x < prev.cols - p.border && p1[i].y < prev.rows - p.border;
+      const bool agrees = std::hypot(back[i].x - p0[i].x, back[i].y - p0[i].y) <= p.max_forward_backward;
+      CHECK(ok[i] == (st1[i] && st2[i] && inside && agrees));
+      compared += ok[i];
+    }
+  }
+  CHECK(compared >= 60);
 }
 
 TEST_CASE("2-point RANSAC with the known rotation removes injected outliers and keeps inliers", "[frontend]") {

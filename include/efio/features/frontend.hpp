@@ -133,7 +133,8 @@ class Frontend {
     const std::size_t n = tracks_.size();
     std::vector<Eigen::Vector2f> from(n), to(n);
     std::vector<bool> ok(n, false);
-    // One tracking pass per anchor frame.
+    // One tracking pass per anchor frame, all into the current image prepared once.
+    if constexpr (PreparedTracker<T>) tracker_.prepare(image, current_);
     std::map<std::size_t, std::vector<std::size_t>> by_anchor;
     for (std::size_t i = 0; i < n; ++i) by_anchor[tracks_[i].anchor_frame].push_back(i);
     for (const auto& [anchor, members] : by_anchor) {
@@ -158,7 +159,12 @@ class Frontend {
         idx.push_back(i);
       }
       std::vector<bool> good;
-      tracker_.track(reference, image, f, g, good);
+      if constexpr (PreparedTracker<T>) {
+        tracker_.prepare(reference, anchor_);
+        tracker_.track(anchor_, current_, f, g, good);
+      } else {
+        tracker_.track(reference, image, f, g, good);
+      }
       for (std::size_t k = 0; k < idx.size(); ++k) {
         to[idx[k]] = g[k];
         ok[idx[k]] = good[k];
@@ -265,6 +271,7 @@ class Frontend {
   bool has_prev_ = false;
   std::size_t prev_frame_ = 0;
   RotationWarp warp_;  // the anchor images, rotated to the current frame
+  PreparedImage<T> current_, anchor_;  // kept between frames: their buffers are reused
   FrontendStats stats_;
 };
 

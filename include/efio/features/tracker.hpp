@@ -2,6 +2,7 @@
 // Feature tracking between consecutive images: pyramidal Lucas-Kanade (paper: 2 levels,
 // 24×24 patch) from a predicted position, with a forward-backward consistency check and
 // rejection of tracks that leave the image. A Tracker policy satisfies the concept below.
+#include <cmath>
 #include <concepts>
 #include <span>
 #include <vector>
@@ -18,6 +19,29 @@ concept Tracker = requires(T t, const cv::Mat& prev, const cv::Mat& next, std::s
   t.track(prev, next, from, to, ok);
 };
 
+/// A tracker that works on images prepared once (for the KLT: the image pyramid and its
+/// derivatives). The frontend prepares the current image once per frame and each anchor
+/// image once, instead of once per call and direction.
+template <class T>
+concept PreparedTracker = Tracker<T> && requires(T t, const cv::Mat& image, typename T::Prepared& prepared,
+                                                 const typename T::Prepared& a, std::span<const Eigen::Vector2f> from,
+                                                 std::vector<Eigen::Vector2f>& to, std::vector<bool>& ok) {
+  t.prepare(image, prepared);
+  t.track(a, a, from, to, ok);
+};
+
+/// What a tracker prepares an image into (nothing for one that does not).
+template <class T>
+struct PreparedImageOf {
+  struct type {};
+};
+template <PreparedTracker T>
+struct PreparedImageOf<T> {
+  using type = typename T::Prepared;
+};
+template <class T>
+using PreparedImage = typename PreparedImageOf<T>::type;
+
 class PyramidalKlt {
  public:
   struct Params {
@@ -32,9 +56,27 @@ class PyramidalKlt {
   explicit PyramidalKlt(Params p) : p_(p) {}
   const Params& params() const { return p_; }
 
+  /// An image's pyramid with its derivatives, as OpenCV's tracker takes it.
+  using Prepared = std::vector<cv::Mat>;
+
+  void prepare(const cv::Mat& image, Prepared& out) const {
+    out.clear();
+    if (!image.empty()) cv::buildOpticalFlowPyramid(image, out, cv::Size(p_.patch, p_.patch), p_.levels - 1, true);
+  }
+
   /// Tracks `from` (in prev) into next. `to` holds the predicted positions on input (or is
   /// empty: no prediction) and the tracked ones on output; `ok` says which survived.
   void track(const cv::Mat& prev, const cv::Mat& next, std::span<const Eigen::Vector2f> from, std::vector<Eigen::Vector2f>& to,
+             std::vector<bool>& ok) const {
+    Prepared a, b;
+    prepare(prev, a);
+    prepare(next, b);
+    track(a, b, from, to, ok);
+  }
+
+  /// The same between prepared images (the same result: OpenCV builds the same pyramids
+  /// and derivatives itself when given plain images).
+  void track(const Prepared& prev, const Prepared& next, std::span<const Eigen::Vector2f> from, std::vector<Eigen::Vector2f>& to,
              std::vector<bool>& ok) const {
     const std::size_t n = from.size();
     ok.assign(n, false);
@@ -55,10 +97,11 @@ class PyramidalKlt {
     back = p0;
     cv::calcOpticalFlowPyrLK(next, prev, p1, back, st2, err, win, p_.levels - 1, term, cv::OPTFLOW_USE_INITIAL_FLOW);
     to.resize(n);
+    const cv::Size size = next[0].size();
     const float b = static_cast<float>(p_.border);
     for (std::size_t i = 0; i < n; ++i) {
       to[i] = Eigen::Vector2f(p1[i].x, p1[i].y);
-      const bool inside = p1[i].x >= b && p1[i].y >= b && p1[i].x < next.cols - b && p1[i].y < next.rows - b;
+      const bool inside = p1[i].x >= b && p1[i].y >= b && p1[i].x < size.width - b && p1[i].y < size.height - b;
       const float fb = std::hypot(back[i].x - p0[i].x, back[i].y - p0[i].y);
       ok[i] = st1[i] && st2[i] && inside && fb <= p_.max_forward_backward;
     }
@@ -68,6 +111,6 @@ class PyramidalKlt {
   Params p_;
 };
 
-static_assert(Tracker<PyramidalKlt>);
+static_assert(PreparedTracker<PyramidalKlt>);
 
 }  // namespace efio::features
