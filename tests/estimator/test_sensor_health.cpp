@@ -104,7 +104,7 @@ TEST_CASE("tracks agree with the prediction by their median distance to their la
   CHECK(health.sensor(SensorHealth::kFrames).sigma_scale == Approx(3.0).epsilon(1e-3));
 }
 
-TEST_CASE("the frames are the main sensor unless they fail and the events do clearly better", "[estimator][health]") {
+TEST_CASE("the frames are the main sensor unless they fail and the events do clearly better, or they hardly track", "[estimator][health]") {
   SensorHealth health;
   CHECK(health.chooseMain(true, false) == SensorHealth::kEvents);
   CHECK(health.chooseMain(false, true) == SensorHealth::kFrames);
@@ -126,6 +126,23 @@ TEST_CASE("the frames are the main sensor unless they fail and the events do cle
   CHECK(frame(12, 10) == SensorHealth::kFrames);  // both weak: the events have fewer than 20 agreeing
   CHECK(frame(30, 5) == SensorHealth::kEvents);
   CHECK(frame(3, 5) == SensorHealth::kFrames);    // the frames score more again
+
+  // Before any landmark: tracks without one (a start, a hover).
+  const auto untracked = [&](int events_tracks, int frames_tracks) {
+    FakeFrontend e, f;
+    for (int i = 0; i < events_tracks; ++i) e.add(2, Eigen::Vector2f(20.0f + 2.0f * static_cast<float>(i), 60.0f), 0.0, false);
+    for (int i = 0; i < frames_tracks; ++i) f.add(2, Eigen::Vector2f(20.0f + 2.0f * static_cast<float>(i), 60.0f), 0.0, false);
+    health.beginFrame();
+    health.observeTracks(SensorHealth::kEvents, e, 2, efio::SE3());
+    health.observeTracks(SensorHealth::kFrames, f, 2, efio::SE3());
+    return health.chooseMain(true, true);
+  };
+  CHECK(untracked(10, 80) == SensorHealth::kFrames);  // a hover: few events, the frames stay main
+  CHECK(untracked(90, 20) == SensorHealth::kFrames);  // frames with 20 tracks still see
+  CHECK(untracked(19, 2) == SensorHealth::kFrames);   // neither tracks: no reason to switch
+  CHECK(untracked(90, 1) == SensorHealth::kEvents);   // frames that hardly track give way
+  CHECK(untracked(90, 15) == SensorHealth::kEvents);  // and do not get it back by score (1.5 < 9)
+  CHECK(untracked(5, 15) == SensorHealth::kFrames);   // until they score more than the events
 }
 
 TEST_CASE("the estimate is lost when the IMU residuals stay far beyond their noise", "[estimator][health]") {

@@ -42,7 +42,11 @@ struct SensorHealthParams {
   /// of the others), until the frames have twice `main_min_score` agreeing tracks or
   /// score more than the events again. Switching costs (keyframes and the hover test
   /// restart on the other sensor's tracks), so it is rare: a hover, where nothing has a
-  /// landmark yet, stays on the frames.
+  /// landmark yet, stays on the frames. Frames that hardly track at all (fewer than
+  /// `main_min_score` tracks, landmark or not: black, or saturated but for a dark rest)
+  /// give way to events that track that many, before either has landmarks: as main they
+  /// would make every frame a keyframe (no tracks to compare with the keyframe's) and
+  /// judge the hover on nothing.
   double main_min_score = 20.0;
   double switch_ratio = 1.5;
   /// A sensor's reprojection σ is scaled by its median disagreement with the prediction
@@ -207,8 +211,11 @@ class SensorHealth {
     };
     const double frames = score(kFrames), events = score(kEvents);
     const auto agreeing = [&](int s) { return static_cast<double>(sensors_[static_cast<std::size_t>(s)].agreeing); };
-    if (main_ == kFrames && agreeing(kFrames) < p_.main_min_score && agreeing(kEvents) >= p_.main_min_score &&
-        events > p_.switch_ratio * std::max(frames, 1.0))
+    const auto tracks = [&](int s) { return static_cast<double>(sensors_[static_cast<std::size_t>(s)].tracks); };
+    const bool frames_fail = agreeing(kFrames) < p_.main_min_score && agreeing(kEvents) >= p_.main_min_score &&
+                             events > p_.switch_ratio * std::max(frames, 1.0);
+    const bool frames_blind = tracks(kFrames) < p_.main_min_score && tracks(kEvents) >= p_.main_min_score;
+    if (main_ == kFrames && (frames_fail || frames_blind))
       main_ = kEvents;
     else if (main_ == kEvents && (agreeing(kFrames) >= 2 * p_.main_min_score || frames > events))
       main_ = kFrames;
