@@ -33,6 +33,7 @@ std::vector<SuiteCase> hardSuite(double duration) {
   // Plain sequences: the reference the hard ones are compared with.
   out.push_back(make("plain-poster", "plain", "poster", MotionKind::SixDof, 11, T));
   out.push_back(make("plain-boxes", "plain", "boxes", MotionKind::SixDof, 12, T));
+  out.push_back(make("plain-shapes", "plain", "shapes", MotionKind::SixDof, 13, T));  // few corners for the frames
 
   // HDR: a large over-exposed region with a dark remainder, fixed on the sensor or in the
   // scene, at several frame gains; and the scenes' spotlights.
