@@ -25,6 +25,7 @@
 #include <vector>
 
 #include <ceres/loss_function.h>
+#include <ceres/ordered_groups.h>
 #include <ceres/problem.h>
 #include <ceres/solver.h>
 
@@ -145,18 +146,40 @@ class CeresSlidingWindow {
       }
     ceres::HuberLoss huber(p_.huber);
     const std::map<LandmarkId, std::size_t> seen = observationCounts();
+    // The landmarks are solved in one buffer, in id order: Ceres orders the blocks of an
+    // elimination group by their address, and the map's nodes lie wherever the heap put
+    // them, so two estimators in one process would round differently.
+    std::map<LandmarkId, std::size_t> slot;
+    for (const auto& [id, n] : seen)
+      if (n >= p_.min_observations && landmarks_.count(id)) slot.emplace(id, slot.size());
+    std::vector<double> solved(3 * slot.size());
+    for (const auto& [id, k] : slot) std::copy_n(landmarks_.at(id).data(), 3, &solved[3 * k]);
     std::vector<std::pair<std::size_t, ceres::ResidualBlockId>> visual;
     for (std::size_t i = 0; i < observations_.size(); ++i) {
       const Obs& o = observations_[i];
-      const auto l = landmarks_.find(o.landmark);
-      if (l == landmarks_.end() || seen.at(o.landmark) < p_.min_observations) continue;
+      const auto k = slot.find(o.landmark);
+      if (k == slot.end()) continue;
       costs.emplace_back(reprojection(o));
-      visual.emplace_back(i, problem.AddResidualBlock(costs.back().get(), &huber, find(o.frame)->pose.data(), l->second.data()));
+      visual.emplace_back(i, problem.AddResidualBlock(costs.back().get(), &huber, find(o.frame)->pose.data(), &solved[3 * k->second]));
     }
     ceres::Solver::Options options;
     options.max_num_iterations = p_.max_iterations;
     options.max_solver_time_in_seconds = p_.max_solver_time;
     options.linear_solver_type = ceres::DENSE_SCHUR;
+    // Landmarks first: Ceres' own choice eliminates blocks of mixed sizes and falls back
+    // to its dynamic-size Schur eliminator; with this order it runs the fixed <2,3,6> one.
+    // The frames' blocks follow in time order, one group each (within a group Ceres
+    // would order them by address).
+    if (!visual.empty()) {
+      auto order = std::make_shared<ceres::ParameterBlockOrdering>();
+      for (std::size_t k = 0; k < slot.size(); ++k) order->AddElementToGroup(&solved[3 * k], 0);
+      int group = 1;
+      for (auto& f : frames_) {
+        order->AddElementToGroup(f->pose.data(), group++);
+        if (f->inertial) order->AddElementToGroup(f->speed.data(), group++);
+      }
+      options.linear_solver_ordering = order;
+    }
     options.num_threads = 1;  // deterministic
     ceres::Solver::Summary summary;
     ceres::Solve(options, &problem, &summary);
@@ -187,6 +210,7 @@ class CeresSlidingWindow {
       problem.EvaluateResidualBlock(*newest_imu, false, &cost, r.data(), nullptr);
       report.imu_chi2 = r.squaredNorm();
     }
+    for (const auto& [id, k] : slot) std::copy_n(&solved[3 * k], 3, landmarks_.at(id).data());
     std::size_t k = 0;
     std::erase_if(observations_, [&](const Obs&) { return outlier[k++]; });
     return report;
