@@ -141,6 +141,11 @@ TEST_CASE("bad bags give a clear error naming the bag and topic", "[rosbag]") {
     f.close();
     CHECK_THROWS_WITH(RosbagSource(full), full + ": not a ROS bag of version 2.0 (the first line is not '#ROSBAG V2.0')");
   }
+  SECTION("a connection record whose data (a header rosbag_storage parses) overruns itself (found by fuzz_rosbag)") {
+    const auto bad = efio::test::sourcePath("tests/fuzz/corpus/rosbag/connection_header_overflow.bag");
+    CHECK_THROWS_WITH(RosbagSource(bad), bad + ": cannot read ROS bag (truncated or corrupt?): byte 5490: header field of 8224 bytes "
+                                               "beyond its header");
+  }
   SECTION("a topic of the wrong type") {
     const auto path = (dir / "wrong.bag").string();
     {

@@ -54,6 +54,12 @@ class BagStructure {
         } else {
           in.seekg(static_cast<std::streamoff>(data_at + 4 + data_len));
         }
+      } else if (op == kConnection) {
+        // Its data is a header too (topic, type, md5sum, definition), which ros::Header
+        // parses as trustingly (fuzz_rosbag: a heap overflow in readConnectionRecord).
+        data.resize(data_len);
+        read(in, data.data(), data_len);
+        fields(data, data_at + 4, false);
       } else {
         if (op == kBagHeader && number<std::uint64_t>(header, "index_pos", at + 4) > size) fail(at, "index position beyond the end of the file");
         in.seekg(static_cast<std::streamoff>(data_at + 4 + data_len));
@@ -63,7 +69,7 @@ class BagStructure {
   }
 
  private:
-  static constexpr std::uint8_t kBagHeader = 0x03, kChunk = 0x05;
+  static constexpr std::uint8_t kBagHeader = 0x03, kChunk = 0x05, kConnection = 0x07;
 
   [[noreturn]] void fail(std::uint64_t at, const std::string& what) const {
     throw FileError(path_, "cannot read ROS bag (truncated or corrupt?): byte " + std::to_string(at) + ": " + what);
@@ -80,8 +86,9 @@ class BagStructure {
     if (n > size - at - 4) fail(at, std::string(what) + " " + std::to_string(n) + " beyond the end of the file");
     return n;
   }
-  // Checks the header's field lengths; returns its op code (0 when absent).
-  std::uint8_t fields(const std::vector<char>& h, std::uint64_t at) const {
+  // Checks the header's field lengths; returns its op code (0 when absent, which only a
+  // connection's data may be).
+  std::uint8_t fields(const std::vector<char>& h, std::uint64_t at, bool need_op = true) const {
     std::uint8_t op = 0;
     bool has_op = false;
     for (std::size_t i = 0; i < h.size();) {
@@ -99,7 +106,7 @@ class BagStructure {
       }
       i += 4 + n;
     }
-    if (!has_op) fail(at, "record without an op field");
+    if (need_op && !has_op) fail(at, "record without an op field");
     return op;
   }
   static std::string field(const std::vector<char>& h, std::string_view name) {
@@ -135,9 +142,14 @@ class BagStructure {
       };
       const std::uint32_t header_len = len(i, "record header length");
       h.assign(d.data() + i + 4, d.data() + i + 4 + header_len);
-      fields(h, at + i + 4);
+      const std::uint8_t op = fields(h, at + i + 4);
       const std::size_t data_at = i + 4 + header_len;
-      i = data_at + 4 + len(data_at, "record data length");
+      const std::uint32_t data_len = len(data_at, "record data length");
+      if (op == kConnection) {
+        h.assign(d.data() + data_at + 4, d.data() + data_at + 4 + data_len);
+        fields(h, at + data_at + 4, false);
+      }
+      i = data_at + 4 + data_len;
     }
   }
 
