@@ -19,11 +19,18 @@ struct Setup {
   Eigen::Vector3d acc_bias_error = Eigen::Vector3d::Zero();  ///< in the initial state
   /// The hold position given with a frame (none: no hold prior), from the true position.
   std::function<std::optional<Eigen::Vector3d>(const Eigen::Vector3d&)> hold;
+  /// The observations as an event camera with this latency (s) gives them: each landmark
+  /// where it was that long before the frame, with the image velocity then.
+  std::optional<double> event_latency;
+  bool estimate_latency = true;
+  double latency_gain = efio::backend::SlidingWindowParams{}.latency_gain;
 };
 
 struct Outcome {
   double worst_window = 0, worst_imu = 0;  ///< position error, m
+  double worst_late = 0;                   ///< the window's, in the last 0.5 s
   std::size_t frames_in_window = 0;
+  double latency = 0;  ///< the events' latency the window estimated at the end, s
 };
 
 // 3 s with 40 ms frames: the window against dead reckoning from the same start.
@@ -49,7 +56,10 @@ Outcome runWindow(const Setup& setup) {
 
   std::mt19937_64 rng(4);
   std::normal_distribution<double> n(0.0, 1.0);
-  efio::backend::CeresSlidingWindow window(rig, efio::backend::SlidingWindowParams{});
+  efio::backend::SlidingWindowParams params;
+  params.estimate_latency = {setup.estimate_latency, setup.estimate_latency};
+  params.latency_gain = setup.latency_gain;
+  efio::backend::CeresSlidingWindow window(rig, params);
   const efio::Duration period = efio::milliseconds(40);
   efio::imu::NavState dead_reckoning;  // IMU alone, from the same start
   Outcome out;
@@ -79,10 +89,22 @@ Outcome runWindow(const Setup& setup) {
     if (setup.hold) hint.hold = setup.hold(truth.T_W_B.translation());
     window.addFrame(k, initial, pi, k % 4 == 0, hint);
     const efio::SE3 T_C_W = (truth.T_W_B * cam.T_B_C).inverse();
+    const auto seen = [&](efio::Timestamp at, const Eigen::Vector3d& p_W) {
+      return cam.camera.project((sim.trajectory().at(at).T_W_B * cam.T_B_C).inverse() * p_W);
+    };
     for (std::size_t j = 0; setup.landmarks && j < points.size(); ++j) {
       const auto px = cam.camera.project(T_C_W * points[j]);
       if (!px || !cam.camera.isInside(*px, 4.0)) continue;
-      window.addObservation(k, 1, j, *px + 0.5 * Eigen::Vector2d(n(rng), n(rng)));
+      if (setup.event_latency) {
+        const efio::Timestamp then = t - efio::secondsToNs(*setup.event_latency);
+        const efio::Duration dt = efio::milliseconds(5);
+        const auto a = seen(then - dt, points[j]), b = seen(then, points[j]);
+        if (!a || !b) continue;
+        const Eigen::Vector2d velocity = (*b - *a) / efio::nsToSeconds(dt);
+        window.addObservation(k, 0, j, *b + 0.5 * Eigen::Vector2d(n(rng), n(rng)), velocity);
+      } else {
+        window.addObservation(k, 1, j, *px + 0.5 * Eigen::Vector2d(n(rng), n(rng)));
+      }
       if (!window.landmark(j)) window.setLandmark(j, points[j] + 0.03 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
     }
     const auto summary = window.optimize();
@@ -90,9 +112,12 @@ Outcome runWindow(const Setup& setup) {
     last = window.state(k);
     REQUIRE(last);
     out.worst_window = std::max(out.worst_window, (last->T_W_B.translation() - truth.T_W_B.translation()).norm());
+    if (t >= efio::milliseconds(2400))
+      out.worst_late = std::max(out.worst_late, (last->T_W_B.translation() - truth.T_W_B.translation()).norm());
     out.worst_imu = std::max(out.worst_imu, (dead_reckoning.T_W_B.translation() - truth.T_W_B.translation()).norm());
   }
   out.frames_in_window = window.frameIds().size();
+  out.latency = window.latency(0);
   INFO("worst position error: window " << out.worst_window << " m, IMU alone " << out.worst_imu << " m");
   return out;
 }
@@ -129,4 +154,31 @@ TEST_CASE("a mistaken hold gives way to the landmarks", "[backend][sim]") {
   const Outcome o = runWindow(s);
   INFO("worst position error " << o.worst_window << " m with every hold 0.3 m off");
   CHECK(o.worst_window < 0.02);
+}
+
+TEST_CASE("the window estimates the event tracks' latency along their image velocity", "[backend][sim]") {
+  // With the default gain the estimate converges within the 3 s; with a faster one it
+  // converges early enough to show in the position error (the error of the first second,
+  // before it has converged, stays in the estimate).
+  Setup s;
+  s.event_latency = 0.004;
+  const Outcome o = runWindow(s);
+  s.latency_gain = 0.3;
+  const Outcome fast = runWindow(s);
+  s.estimate_latency = false;
+  const Outcome fixed = runWindow(s);
+  s.estimate_latency = true;
+  s.event_latency = 0.0;
+  const Outcome none = runWindow(s);
+  INFO("4 ms latency: estimated " << o.latency * 1e3 << " ms (gain 0.3: " << fast.latency * 1e3
+                                  << " ms), worst error in the last 0.5 s " << fast.worst_late << " m (not estimated: "
+                                  << fixed.worst_late << " m); no latency: estimated " << none.latency * 1e3
+                                  << " ms, worst error in the last 0.5 s " << none.worst_late << " m");
+  CHECK(std::abs(o.latency - 0.004) < 0.0005);
+  CHECK(std::abs(fast.latency - 0.004) < 0.0005);
+  CHECK(std::abs(none.latency) < 0.0006);
+  CHECK(fixed.latency == 0.0);
+  CHECK(fast.worst_late < 0.5 * fixed.worst_late);
+  CHECK(fast.worst_late < 0.025);
+  CHECK(none.worst_late < 0.02);
 }

@@ -31,6 +31,9 @@ struct OptimizationReport {
   /// The newest IMU factor's squared whitened residual after the optimisation (15 degrees
   /// of freedom: about 15 when the IMU and the rest agree); negative without one.
   double imu_chi2 = -1.0;
+  /// Per sensor, its latency as the backend estimates it after this optimisation (s; 0
+  /// when it does not).
+  std::array<double, 2> latency{};
 };
 
 /// What the estimator knows of the sensor's motion at a frame, beyond the IMU.

@@ -60,6 +60,20 @@ struct SlidingWindowParams {
   /// visual information as relative-pose constraints); otherwise only those of keyframes,
   /// and a non-keyframe's observations are dropped (OKVIS-like).
   bool marginalize_landmarks_of_every_frame = false;
+  /// Each sensor's latency (s): where its tracks show a feature, it was that long before
+  /// the frame's time. An event frame places an edge where the log intensity crossed the
+  /// contrast threshold, after the edge passed part of the pixel, so the event tracks lag
+  /// (on efio_sim's scenes about 1.4 ms, 0.4 px); a sensor's clock may be offset too. Each
+  /// observation is moved along its track's image velocity by the latency, and after every
+  /// optimisation the latency moves by `latency_gain` of the one its residuals along the
+  /// velocity point to (the window absorbs part of it, but not the fixed point), within
+  /// ±`max_latency`. Off for the frames: their tracks showed no lag (0.005 px), and
+  /// estimated from a few frame tracks the latency wandered by ±1 ms (F+I on efio_sim's
+  /// shapes 0.33 → 0.55 %).
+  std::array<bool, 2> estimate_latency = {true, false};
+  double latency_gain = 0.1;
+  double max_latency = 0.01;
+  std::array<double, 2> initial_latency = {0.0, 0.0};
   int max_iterations = 4;  ///< Ceres iterations per frame (6: as accurate, 1.5x slower)
   double max_solver_time = 0.2;        ///< s per optimisation
   Eigen::Vector3d gravity = imu::gravityWorld();
@@ -71,7 +85,7 @@ class CeresSlidingWindow {
   using FrameId = std::size_t;
   using LandmarkId = std::uint64_t;
 
-  CeresSlidingWindow(const camera::Rig& rig, SlidingWindowParams params = {}) : rig_(rig), p_(params) {
+  CeresSlidingWindow(const camera::Rig& rig, SlidingWindowParams params = {}) : rig_(rig), p_(params), latency_(p_.initial_latency) {
     if (p_.frames < 2) throw ConfigError("backend: frames (K) must be at least 2");
   }
 
@@ -100,13 +114,17 @@ class CeresSlidingWindow {
   }
 
   /// An observation of a landmark in a frame of the window by sensor 0 (events) or 1
-  /// (frames). Observations of frames not in the window are ignored.
-  void addObservation(FrameId frame, int sensor, LandmarkId landmark, const Eigen::Vector2d& px) {
+  /// (frames); `velocity`: the track's image velocity there (px/s, zero if unknown), along
+  /// which the sensor's latency moves it. Observations of frames not in the window are ignored.
+  void addObservation(FrameId frame, int sensor, LandmarkId landmark, const Eigen::Vector2d& px,
+                      const Eigen::Vector2d& velocity = Eigen::Vector2d::Zero()) {
     if (!find(frame)) return;
     const auto r = retired_.find(landmark);
     if (r != retired_.end() && frame <= r->second) return;  // already inside the prior
-    observations_.push_back({frame, sensor, landmark, px});
+    observations_.push_back({frame, sensor, landmark, px, velocity});
   }
+  /// A sensor's latency as estimated so far (s; see SlidingWindowParams::estimate_latency).
+  double latency(int sensor) const { return latency_.at(static_cast<std::size_t>(sensor)); }
   /// The initial position of a landmark (e.g. from the frontend's triangulation); a
   /// landmark the window already estimates keeps its estimate.
   void setLandmark(LandmarkId id, const Eigen::Vector3d& p_W) {
@@ -187,7 +205,8 @@ class CeresSlidingWindow {
                               summary.final_cost, visual.size()};
     // Outliers: observations still far off after the optimisation.
     std::vector<bool> outlier(observations_.size(), false);
-    std::array<double, 2> sum_sq{};
+    std::array<double, 2> sum_sq{}, along{}, speed_sq{};
+    std::array<std::size_t, 2> moving{};
     for (const auto& [i, id] : visual) {
       double cost = 0;  // without the loss: half the squared error in σ units
       Eigen::Vector2d r;
@@ -200,8 +219,17 @@ class CeresSlidingWindow {
       } else {
         sum_sq[sensor] += r.squaredNorm() * sigma(sensor) * sigma(sensor);
         if (observations_[i].frame == frames_.back()->id) ++report.newest[sensor];
+        const Eigen::Vector2d& v = observations_[i].velocity;
+        along[sensor] += sigma(sensor) * r.dot(v);
+        speed_sq[sensor] += v.squaredNorm();
+        moving[sensor] += v.squaredNorm() > 0;
       }
     }
+    // The latency the residuals point to: r ≈ (latency − lag)·v along each velocity.
+    for (std::size_t s = 0; s < 2; ++s)
+      if (p_.estimate_latency[s] && moving[s] >= kMinLatencyObservations && speed_sq[s] > 0)
+        latency_[s] = std::clamp(latency_[s] - p_.latency_gain * along[s] / speed_sq[s], -p_.max_latency, p_.max_latency);
+    report.latency = latency_;
     for (std::size_t s = 0; s < 2; ++s)
       if (const std::size_t kept = report.residuals[s] - report.outliers[s]) report.rms_px[s] = std::sqrt(sum_sq[s] / static_cast<double>(kept));
     if (newest_imu) {
@@ -270,7 +298,9 @@ class CeresSlidingWindow {
     int sensor;
     LandmarkId landmark;
     Eigen::Vector2d px;
+    Eigen::Vector2d velocity;  // px/s
   };
+  static constexpr std::size_t kMinLatencyObservations = 20;
 
   // The hold prior of a frame, its residuals scaled by `weight`.
   ceres::CostFunction* holdFactor(const Frame& f, double weight) const {
@@ -285,8 +315,9 @@ class CeresSlidingWindow {
   }
 
   ceres::CostFunction* reprojection(const Obs& o) const {
-    const auto& cam = rig_.camera(static_cast<std::size_t>(o.sensor));
-    return ReprojectionFactor::create(cam.camera, cam.T_B_C, o.px, sigma(static_cast<std::size_t>(o.sensor)));
+    const auto sensor = static_cast<std::size_t>(o.sensor);
+    const auto& cam = rig_.camera(sensor);
+    return ReprojectionFactor::create(cam.camera, cam.T_B_C, o.px + latency_[sensor] * o.velocity, sigma(sensor));
   }
   double sigma(std::size_t sensor) const { return p_.sigma_px[sensor] * sigma_scale_[sensor]; }
 
@@ -446,6 +477,7 @@ class CeresSlidingWindow {
   std::map<LandmarkId, std::array<double, 3>> landmarks_;
   std::map<LandmarkId, FrameId> retired_;  // marginalised, with the newest frame at the time
   std::array<double, 2> sigma_scale_{1.0, 1.0};
+  std::array<double, 2> latency_{};  // s, per sensor
 };
 
 static_assert(Backend<CeresSlidingWindow>);

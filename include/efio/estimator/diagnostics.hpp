@@ -18,8 +18,8 @@ namespace efio::estimator {
 /// The CSV header, column names in order.
 inline const char* diagnosticsHeader() {
   return "t,status,gauge,main,keyframe,still,hold,hover_px,landmarks,"
-         "ev_tracks,ev_persistent,ev_agreeing,ev_prediction_px,ev_residuals,ev_outliers,ev_rms_px,ev_sigma_scale,"
-         "fr_tracks,fr_persistent,fr_agreeing,fr_prediction_px,fr_residuals,fr_outliers,fr_rms_px,fr_sigma_scale,"
+         "ev_tracks,ev_persistent,ev_agreeing,ev_prediction_px,ev_residuals,ev_outliers,ev_rms_px,ev_sigma_scale,ev_latency_ms,"
+         "fr_tracks,fr_persistent,fr_agreeing,fr_prediction_px,fr_residuals,fr_outliers,fr_rms_px,fr_sigma_scale,fr_latency_ms,"
          "fr_usable,event_rate,imu_chi2,vx,vy,vz,bgx,bgy,bgz,bax,bay,baz";
 }
 
@@ -39,7 +39,7 @@ inline void writeDiagnostics(const std::string& path, const std::vector<Output>&
     for (const SensorState& s : o.sensors) {
       out << ',' << s.tracks << ',' << s.persistent << ',' << s.agreeing << ',';
       number(s.prediction_px) << ',' << s.residuals << ',' << s.outliers << ',';
-      number(s.rms_px) << ',' << s.sigma_scale;
+      number(s.rms_px) << ',' << s.sigma_scale << ',' << 1e3 * s.latency;
     }
     out << ',' << o.sensors[SensorHealth::kFrames].usable << ',' << o.event_rate << ',';
     number(o.imu_chi2 >= 0 ? o.imu_chi2 : std::nan(""));

@@ -278,7 +278,15 @@ class Estimator {
     std::size_t gauge = 0;
     bool keyframe = false;
     backend::MotionHint motion;
-    std::vector<std::tuple<int, std::uint64_t, Eigen::Vector3d, std::vector<features::Observation>>> tracks;
+    /// The persistent tracks for the backend, with their image velocity at each observation.
+    struct Track {
+      int sensor;
+      std::uint64_t id;
+      Eigen::Vector3d p_W;
+      std::vector<features::Observation> history;
+      std::vector<Eigen::Vector2d> velocity;  // px/s
+    };
+    std::vector<Track> tracks;
     std::size_t tracks_events = 0, tracks_frames = 0;
     std::array<double, 2> sigma_scale{1.0, 1.0};  // per sensor, from SensorHealth
     std::array<SensorState, 2> sensors{};
@@ -576,14 +584,34 @@ class Estimator {
     hold(w);
     w.keyframe = selectKeyframe(mainFrontend()) || w.reset;
     // The persistent tracks, with their history, for the backend.
+    frame_times_.emplace_back(w.index, w.t);
+    while (frame_times_.size() > kFrameTimes) frame_times_.pop_front();
     const auto collectTracks = [&](const Frontend* f, int sensor) {
       if (!f) return;
       for (const auto& t : f->tracks())
         if (t.persistent && !t.history.empty() && t.history.back().frame == w.index)
-          w.tracks.emplace_back(sensor, t.id, t.p_W, t.history);
+          w.tracks.push_back({sensor, t.id, t.p_W, t.history, imageVelocities(t.history)});
     };
     collectTracks(events_frontend_.get(), 0);
     collectTracks(frames_frontend_.get(), 1);
+  }
+
+  // A track's image velocity at each of its observations (px/s): from the observation
+  // before (the first: to the one after), zero where the frames' times are gone.
+  std::vector<Eigen::Vector2d> imageVelocities(const std::vector<features::Observation>& h) const {
+    const auto time = [&](std::size_t frame) -> std::optional<Timestamp> {
+      for (auto it = frame_times_.rbegin(); it != frame_times_.rend(); ++it)
+        if (it->first == frame) return it->second;
+      return std::nullopt;
+    };
+    std::vector<Eigen::Vector2d> v(h.size(), Eigen::Vector2d::Zero());
+    if (h.size() < 2) return v;
+    for (std::size_t i = 0; i < h.size(); ++i) {
+      const std::size_t a = i == 0 ? 0 : i - 1, b = i == 0 ? 1 : i;
+      const auto ta = time(h[a].frame), tb = time(h[b].frame);
+      if (ta && tb && *tb > *ta) v[i] = (h[b].px - h[a].px).template cast<double>() / nsToSeconds(*tb - *ta);
+    }
+    return v;
   }
 
   // The frontend of the main sensor (SensorHealth::chooseMain), and its camera.
@@ -674,17 +702,27 @@ class Estimator {
       typename Backend::Params params = p_.backend;
       if constexpr (requires { params.initial_gyro_bias_sigma; })
         if (w.initial_gyro_bias_sigma > 0) params.initial_gyro_bias_sigma = w.initial_gyro_bias_sigma;
+      if constexpr (requires { params.initial_latency; })  // a sensor's latency outlives the window
+        if (backend_)
+          for (int sensor = 0; sensor < 2; ++sensor) params.initial_latency[static_cast<std::size_t>(sensor)] = backend_->latency(sensor);
       backend_ = std::make_unique<Backend>(rig_, params);
     }
     if constexpr (requires { backend_->setSigmaScale(0, 1.0); })
       for (int sensor = 0; sensor < 2; ++sensor) backend_->setSigmaScale(sensor, w.sigma_scale[static_cast<std::size_t>(sensor)]);
     backend_->addFrame(w.index, w.predicted, std::move(w.preintegration), w.keyframe, w.motion);
-    for (const auto& [sensor, id, p_W, history] : w.tracks) {
-      if (!backend_->hasLandmark(id)) {
-        backend_->setLandmark(id, p_W);
-        for (const auto& o : history) backend_->addObservation(o.frame, sensor, id, o.px.template cast<double>());
+    const auto observe = [&](const typename Work::Track& t, std::size_t i) {
+      const features::Observation& o = t.history[i];
+      if constexpr (requires { backend_->addObservation(o.frame, t.sensor, t.id, Eigen::Vector2d(), t.velocity[i]); })
+        backend_->addObservation(o.frame, t.sensor, t.id, o.px.template cast<double>(), t.velocity[i]);
+      else
+        backend_->addObservation(o.frame, t.sensor, t.id, o.px.template cast<double>());
+    };
+    for (const auto& t : w.tracks) {
+      if (!backend_->hasLandmark(t.id)) {
+        backend_->setLandmark(t.id, t.p_W);
+        for (std::size_t i = 0; i < t.history.size(); ++i) observe(t, i);
       } else {
-        backend_->addObservation(w.index, sensor, id, history.back().px.template cast<double>());
+        observe(t, t.history.size() - 1);
       }
     }
     const backend::OptimizationReport report = backend_->optimize();
@@ -722,6 +760,7 @@ class Estimator {
       o.sensors[sensor].residuals = report.residuals[sensor];
       o.sensors[sensor].outliers = report.outliers[sensor];
       o.sensors[sensor].rms_px = report.rms_px[sensor];
+      o.sensors[sensor].latency = report.latency[sensor];
     }
     o.main_sensor = w.main_sensor;
     o.event_rate = w.event_rate;
@@ -857,6 +896,8 @@ class Estimator {
     const Frontend* frontend;  // the main one then
   };
   std::deque<Recent> recent_;  // the last frames, for the hover test
+  static constexpr std::size_t kFrameTimes = 64;  // beyond the frontends' max_history
+  std::deque<std::pair<std::size_t, Timestamp>> frame_times_;  // the last frames' times, for the tracks' velocities
   std::optional<Eigen::Vector3d> hold_position_;
   std::size_t hold_start_ = 0;  // the frame the hold position is from
   std::optional<std::size_t> released_;  // the frame the last hold ended

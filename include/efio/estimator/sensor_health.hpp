@@ -104,6 +104,7 @@ struct SensorState {
   double prediction_px = std::numeric_limits<double>::quiet_NaN();  ///< median disagreement
   double usable = 1.0;             ///< usable fraction of the image (frames)
   double sigma_scale = 1.0;        ///< applied to its reprojection σ
+  double latency = 0;              ///< s, as the backend estimates it (SlidingWindowParams::estimate_latency)
   /// In the optimisation of this frame (filled by the estimator from the backend's report).
   std::size_t residuals = 0, outliers = 0;
   double rms_px = 0;               ///< of the kept residuals
