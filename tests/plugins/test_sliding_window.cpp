@@ -111,9 +111,9 @@ Outcome runWindow(const Setup& setup) {
     REQUIRE(summary.usable);
     last = window.state(k);
     REQUIRE(last);
-    out.worst_window = std::max(out.worst_window, (last->T_W_B.translation() - truth.T_W_B.translation()).norm());
-    if (t >= efio::milliseconds(2400))
-      out.worst_late = std::max(out.worst_late, (last->T_W_B.translation() - truth.T_W_B.translation()).norm());
+    const double error = (last->T_W_B.translation() - truth.T_W_B.translation()).norm();
+    out.worst_window = std::max(out.worst_window, error);
+    if (t >= efio::milliseconds(2400)) out.worst_late = std::max(out.worst_late, error);
     out.worst_imu = std::max(out.worst_imu, (dead_reckoning.T_W_B.translation() - truth.T_W_B.translation()).norm());
   }
   out.frames_in_window = window.frameIds().size();
