@@ -24,6 +24,7 @@ struct Setup {
   std::optional<double> event_latency;
   bool estimate_latency = true;
   double latency_gain = efio::backend::SlidingWindowParams{}.latency_gain;
+  double min_latency = efio::backend::SlidingWindowParams{}.min_latency;
 };
 
 struct Outcome {
@@ -59,6 +60,7 @@ Outcome runWindow(const Setup& setup) {
   efio::backend::SlidingWindowParams params;
   params.estimate_latency = {setup.estimate_latency, setup.estimate_latency};
   params.latency_gain = setup.latency_gain;
+  params.min_latency = setup.min_latency;
   efio::backend::CeresSlidingWindow window(rig, params);
   const efio::Duration period = efio::milliseconds(40);
   efio::imu::NavState dead_reckoning;  // IMU alone, from the same start
@@ -181,4 +183,23 @@ TEST_CASE("the window estimates the event tracks' latency along their image velo
   CHECK(fast.worst_late < 0.5 * fixed.worst_late);
   CHECK(fast.worst_late < 0.025);
   CHECK(none.worst_late < 0.02);
+}
+
+TEST_CASE("the estimated latency stays within its bounds", "[backend][sim]") {
+  // Event tracks that lead by 4 ms (no event frame does): held at the default lower
+  // bound, zero; estimated when the bound allows it.
+  Setup s;
+  s.event_latency = -0.004;
+  s.latency_gain = 0.3;
+  const Outcome bounded = runWindow(s);
+  s.min_latency = -0.01;
+  const Outcome free = runWindow(s);
+  INFO("4 ms lead: " << bounded.latency * 1e3 << " ms with the default bound, " << free.latency * 1e3 << " ms with -10 ms");
+  CHECK(bounded.latency == 0.0);
+  CHECK(std::abs(free.latency + 0.004) < 0.0005);
+
+  efio::backend::SlidingWindowParams p;
+  p.min_latency = 0.02;
+  CHECK_THROWS_WITH(efio::backend::CeresSlidingWindow(efio::sim::SimParams{}.rig, p),
+                    "backend: min_latency must not exceed max_latency");
 }

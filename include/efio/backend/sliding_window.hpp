@@ -67,11 +67,14 @@ struct SlidingWindowParams {
   /// observation is moved along its track's image velocity by the latency, and after every
   /// optimisation the latency moves by `latency_gain` of the one its residuals along the
   /// velocity point to (the window absorbs part of it, but not the fixed point), within
-  /// ±`max_latency`. Off for the frames: their tracks showed no lag (0.005 px), and
+  /// [`min_latency`, `max_latency`]: an event frame shows an edge after it passed, never
+  /// before, and in straight motion, where a lag looks like a position offset, the
+  /// estimate wandered to −7 ms without the lower bound. Off for the frames: their tracks showed no lag (0.005 px), and
   /// estimated from a few frame tracks the latency wandered by ±1 ms (F+I on efio_sim's
   /// shapes 0.33 → 0.55 %).
   std::array<bool, 2> estimate_latency = {true, false};
   double latency_gain = 0.1;
+  double min_latency = 0.0;  ///< s; below zero for a sensor whose clock may lead
   double max_latency = 0.01;
   std::array<double, 2> initial_latency = {0.0, 0.0};
   int max_iterations = 4;  ///< Ceres iterations per frame (6: as accurate, 1.5x slower)
@@ -87,6 +90,7 @@ class CeresSlidingWindow {
 
   CeresSlidingWindow(const camera::Rig& rig, SlidingWindowParams params = {}) : rig_(rig), p_(params), latency_(p_.initial_latency) {
     if (p_.frames < 2) throw ConfigError("backend: frames (K) must be at least 2");
+    if (!(p_.min_latency <= p_.max_latency)) throw ConfigError("backend: min_latency must not exceed max_latency");
   }
 
   /// Adds a frame with its initial state; `imu` is the preintegration from the previous
@@ -227,8 +231,8 @@ class CeresSlidingWindow {
     }
     // The latency the residuals point to: r ≈ (latency − lag)·v along each velocity.
     for (std::size_t s = 0; s < 2; ++s)
-      if (p_.estimate_latency[s] && moving[s] >= kMinLatencyObservations && speed_sq[s] > 0)
-        latency_[s] = std::clamp(latency_[s] - p_.latency_gain * along[s] / speed_sq[s], -p_.max_latency, p_.max_latency);
+      if (p_.estimate_latency[s] && moving[s] >= kMinLatencyObservations)
+        latency_[s] = std::clamp(latency_[s] - p_.latency_gain * along[s] / speed_sq[s], p_.min_latency, p_.max_latency);
     report.latency = latency_;
     for (std::size_t s = 0; s < 2; ++s)
       if (const std::size_t kept = report.residuals[s] - report.outliers[s]) report.rms_px[s] = std::sqrt(sum_sq[s] / static_cast<double>(kept));

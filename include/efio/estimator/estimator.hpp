@@ -11,6 +11,7 @@
 // With `backend_thread` the optimisation of frame k runs on its own thread while frame
 // k+1 is tracked (as the original does on the quadrotor); outputs then come one frame
 // later. Either way the output is deterministic: the threads meet at fixed points.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -599,10 +600,11 @@ class Estimator {
   // A track's image velocity at each of its observations (px/s): from the observation
   // before (the first: to the one after), zero where the frames' times are gone.
   std::vector<Eigen::Vector2d> imageVelocities(const std::vector<features::Observation>& h) const {
-    const auto time = [&](std::size_t frame) -> std::optional<Timestamp> {
-      for (auto it = frame_times_.rbegin(); it != frame_times_.rend(); ++it)
-        if (it->first == frame) return it->second;
-      return std::nullopt;
+    const auto time = [&](std::size_t frame) -> std::optional<Timestamp> {  // frame_times_ is in index order
+      const auto it = std::lower_bound(frame_times_.begin(), frame_times_.end(), frame,
+                                       [](const auto& entry, std::size_t f) { return entry.first < f; });
+      if (it == frame_times_.end() || it->first != frame) return std::nullopt;
+      return it->second;
     };
     std::vector<Eigen::Vector2d> v(h.size(), Eigen::Vector2d::Zero());
     if (h.size() < 2) return v;

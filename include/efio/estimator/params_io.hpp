@@ -70,7 +70,8 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
     add("backend.estimate_latency_events", &p.backend.estimate_latency[0], "estimate the event tracks' latency along their image velocity");
     add("backend.estimate_latency_frames", &p.backend.estimate_latency[1], "estimate the frame tracks' latency along their image velocity");
     add("backend.latency_gain", &p.backend.latency_gain, "fraction of the residuals' latency taken per optimisation");
-    add("backend.max_latency", &p.backend.max_latency, "s, bound of an estimated latency");
+    add("backend.min_latency", &p.backend.min_latency, "s, lower bound of an estimated latency");
+    add("backend.max_latency", &p.backend.max_latency, "s, upper bound of an estimated latency");
     add("backend.marginalize_landmarks_of_every_frame", &p.backend.marginalize_landmarks_of_every_frame,
         "keep every frame's visual information in the prior (else only keyframes')");
   }
