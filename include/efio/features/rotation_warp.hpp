@@ -9,6 +9,7 @@
 // corners) with the DAVIS 240C's lens at rotations of 0.1 rad, far below the tracks' own
 // 0.14 px (tests/plugins/test_frontend.cpp). Anchors are at most a few frames old, so
 // their rotations are a few hundredths of a radian. Every 8 px would be 0.12 px.
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -68,13 +69,17 @@ class RotationWarp {
       for (int i = 0; i < nodes_u_; ++i) row[static_cast<std::size_t>(i)] = top[i] + b * (bottom[i] - top[i]);
       float* mx = map_x_.ptr<float>(v);
       float* my = map_y_.ptr<float>(v);
-      for (int u = 0; u < camera_.width(); ++u) {
-        const int i = u / kStep;
-        const float a = static_cast<float>(u - i * kStep) * kInvStep;
+      // Node by node, its kStep pixels (no division per pixel; the same arithmetic).
+      for (int i = 0, u0 = 0; u0 < camera_.width(); ++i, u0 += kStep) {
         const Eigen::Vector2f& p0 = row[static_cast<std::size_t>(i)];
         const Eigen::Vector2f& p1 = row[static_cast<std::size_t>(i) + 1];
-        mx[u] = p0.x() + a * (p1.x() - p0.x());
-        my[u] = p0.y() + a * (p1.y() - p0.y());
+        const float dx = p1.x() - p0.x(), dy = p1.y() - p0.y();
+        const int n = std::min(kStep, camera_.width() - u0);
+        for (int k = 0; k < n; ++k) {
+          const float a = static_cast<float>(k) * kInvStep;
+          mx[u0 + k] = p0.x() + a * dx;
+          my[u0 + k] = p0.y() + a * dy;
+        }
       }
     }
   }
