@@ -69,9 +69,9 @@ struct SlidingWindowParams {
   /// velocity point to (the window absorbs part of it, but not the fixed point), within
   /// [`min_latency`, `max_latency`]: an event frame shows an edge after it passed, never
   /// before, and in straight motion, where a lag looks like a position offset, the
-  /// estimate wandered to −7 ms without the lower bound. Off for the frames: their tracks showed no lag (0.005 px), and
-  /// estimated from a few frame tracks the latency wandered by ±1 ms (F+I on efio_sim's
-  /// shapes 0.33 → 0.55 %).
+  /// estimate wandered to −7 ms without the lower bound. Off for the frames: their tracks
+  /// showed no lag (0.005 px), and estimated from a few frame tracks the latency wandered
+  /// by ±1 ms (F+I on efio_sim's shapes 0.33 → 0.55 %).
   std::array<bool, 2> estimate_latency = {true, false};
   double latency_gain = 0.1;
   double min_latency = 0.0;  ///< s; below zero for a sensor whose clock may lead
