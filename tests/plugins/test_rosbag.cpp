@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <cstring>
 #include <fstream>
 
 #include <opencv2/core.hpp>
@@ -122,6 +123,35 @@ TEST_CASE("bad bags give a clear error naming the bag and topic", "[rosbag]") {
     std::ofstream(cut, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
     CHECK_THROWS_WITH(readAll(*std::make_unique<RosbagSource>(cut)),
                       Catch::StartsWith(cut + ": cannot read ROS bag (truncated or corrupt?): "));
+  }
+  SECTION("an index entry that points inside a record (rosbag_storage would read past its buffer: found by fuzz_rosbag)") {
+    const auto full = writeBag(dir, smallSequence());
+    std::ifstream in(full, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    in.close();
+    const auto u32 = [&](std::size_t at) {
+      std::uint32_t v;
+      std::memcpy(&v, bytes.data() + at, 4);
+      return v;
+    };
+    // The first index data record (op 0x04) after the bag's first chunk.
+    std::size_t at = 13, entries = 0;
+    while (at + 4 <= bytes.size()) {
+      const std::uint32_t header_len = u32(at);
+      const std::string_view header(bytes.data() + at + 4, header_len);
+      const std::size_t data_at = at + 4 + header_len;
+      if (header.find(std::string_view("op=\x04", 4)) != std::string_view::npos) {
+        entries = data_at + 4;
+        break;
+      }
+      at = data_at + 4 + u32(data_at);
+    }
+    REQUIRE(entries > 0);
+    const std::uint32_t moved = u32(entries + 8) + 1;  // the first entry's message offset, one byte on
+    std::memcpy(bytes.data() + entries + 8, &moved, 4);
+    std::ofstream(full, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    CHECK_THROWS_WITH(RosbagSource(full), full + ": cannot read ROS bag (truncated or corrupt?): byte " + std::to_string(entries) +
+                                              ": index entry at byte " + std::to_string(moved) + " of its chunk, where no message begins");
   }
   SECTION("a corrupt record length (rosbag_storage would allocate 4 GiB: found by fuzz_rosbag)") {
     const auto full = writeBag(dir, smallSequence());

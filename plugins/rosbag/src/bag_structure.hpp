@@ -3,10 +3,13 @@
 // trusts the lengths in the file: a corrupt length makes it allocate up to 4 GiB or read
 // past its buffers (found by tests/fuzz/fuzz_rosbag). Every record is
 //   int32 header_len, header (fields: int32 len, "name=value"), int32 data_len, data
-// and a chunk's data holds such records again (when stored uncompressed).
+// and a chunk's data holds such records again (when stored uncompressed); the index
+// records after a chunk give the offsets of its messages, which rosbag_storage reads as
+// record headers without a check.
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -35,6 +38,8 @@ class BagStructure {
       throw FileError(path, "not a ROS bag of version 2.0 (the first line is not '#ROSBAG V2.0')");
     std::uint64_t at = kMagic;
     std::vector<char> header, data;
+    std::set<std::uint32_t> messages;  // where the last uncompressed chunk's messages begin
+    bool chunk_known = false;
     while (at < size) {
       const std::uint32_t header_len = length(in, at, size, "record header length");
       header.resize(header_len);
@@ -50,9 +55,23 @@ class BagStructure {
           if (chunk_size != data_len) fail(at, "uncompressed chunk of " + std::to_string(chunk_size) + " bytes holds " + std::to_string(data_len));
           data.resize(data_len);
           read(in, data.data(), data_len);
-          inner(data, data_at + 4);
+          messages = inner(data, data_at + 4);
+          chunk_known = true;
         } else {
           in.seekg(static_cast<std::streamoff>(data_at + 4 + data_len));
+          chunk_known = false;
+        }
+      } else if (op == kIndexData) {
+        // Entries of 12 bytes: time (8) and the offset of a message in the chunk before.
+        data.resize(data_len);
+        read(in, data.data(), data_len);
+        const std::uint32_t count = number<std::uint32_t>(header, "count", at + 4);
+        if (data_len / 12 < count) fail(at, "index of " + std::to_string(count) + " entries in " + std::to_string(data_len) + " bytes");
+        for (std::uint32_t k = 0; chunk_known && k < count; ++k) {
+          std::uint32_t offset;
+          std::memcpy(&offset, data.data() + 12 * k + 8, 4);
+          if (!messages.count(offset))
+            fail(data_at + 4 + 12 * k, "index entry at byte " + std::to_string(offset) + " of its chunk, where no message begins");
         }
       } else if (op == kConnection) {
         // Its data is a header too (topic, type, md5sum, definition), which ros::Header
@@ -69,7 +88,7 @@ class BagStructure {
   }
 
  private:
-  static constexpr std::uint8_t kBagHeader = 0x03, kChunk = 0x05, kConnection = 0x07;
+  static constexpr std::uint8_t kMessageData = 0x02, kBagHeader = 0x03, kIndexData = 0x04, kChunk = 0x05, kConnection = 0x07;
 
   [[noreturn]] void fail(std::uint64_t at, const std::string& what) const {
     throw FileError(path_, "cannot read ROS bag (truncated or corrupt?): byte " + std::to_string(at) + ": " + what);
@@ -129,8 +148,9 @@ class BagStructure {
     std::memcpy(&x, v.data(), sizeof(T));
     return x;
   }
-  // The records inside an uncompressed chunk.
-  void inner(const std::vector<char>& d, std::uint64_t at) const {
+  // The records inside an uncompressed chunk; returns where its messages begin.
+  std::set<std::uint32_t> inner(const std::vector<char>& d, std::uint64_t at) const {
+    std::set<std::uint32_t> messages;
     std::vector<char> h;
     for (std::size_t i = 0; i < d.size();) {
       auto len = [&](std::size_t j, const char* what) {
@@ -149,8 +169,10 @@ class BagStructure {
         h.assign(d.data() + data_at + 4, d.data() + data_at + 4 + data_len);
         fields(h, at + data_at + 4, false);
       }
+      if (op == kMessageData) messages.insert(static_cast<std::uint32_t>(i));
       i = data_at + 4 + data_len;
     }
+    return messages;
   }
 
   std::string path_;
