@@ -8,6 +8,7 @@
 #include <random>
 #include <string>
 
+#include "efio/plugins/ecd/ecd_source.hpp"
 #include "efio/plugins/ecd/line_parsers.hpp"
 #include "efio/plugins/ecd/line_reader.hpp"
 
@@ -97,9 +98,31 @@ void BM_ReadEventsFile(benchmark::State& state) {
   std::filesystem::remove(path);
 }
 
+// The ECD source itself over a folder of these events: reading, parsing, the order check
+// and the 50 ms batches, as efio_run gets them.
+void BM_EcdSourceEvents(benchmark::State& state) {
+  const auto folder = std::filesystem::temp_directory_path() / "efio-bench-ecd-folder";
+  std::filesystem::create_directories(folder);
+  {
+    std::FILE* f = std::fopen((folder / "events.txt").c_str(), "wb");
+    std::fwrite(eventText().data(), 1, eventText().size(), f);
+    std::fclose(f);
+  }
+  for (auto _ : state) {
+    efio::ecd::EcdSource source(folder);
+    std::size_t events = 0;
+    while (const auto batch = source.next()) events += batch->events.size();
+    if (events != kLines) state.SkipWithError("events lost");
+    benchmark::DoNotOptimize(events);
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * kLines));
+  std::filesystem::remove_all(folder);
+}
+
 }  // namespace
 
 BENCHMARK(BM_MemchrLineScan)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ParseEventLines)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ReadEventsFile)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EcdSourceEvents)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

@@ -24,21 +24,49 @@ std::string describe(LineError error, const char* layout) {
 
 std::string seconds(Timestamp t) { return io::formatSeconds(t) + " s"; }
 
-// One text stream: peeks the next parsed item, checks time order.
-template <class Item>
-class TextStream {
- public:
-  using Parser = LineError (*)(std::string_view, Item&, TextStream&);
+// What a line parser may read or fill besides its item.
+struct LineContext {
+  int width = 0, height = 0;  // events: the sensor
+  std::string image_path;     // images: filled by the parser
+};
 
-  TextStream(const fs::path& path, const char* layout, Parser parse, bool tolerate)
-      : reader_(path.string()), layout_(layout), parse_(parse), tolerate_(tolerate) {}
+// One text stream: peeks the next parsed item, checks time order. `Parse` is a template
+// argument so that the event parser inlines into the loop that fills a batch.
+template <class Item, auto Parse>
+class TextStream : public LineContext {
+ public:
+  TextStream(const fs::path& path, const char* layout, bool tolerate)
+      : reader_(path.string()), layout_(layout), tolerate_(tolerate) {}
 
   /// The next item, or nullptr at the end of the file.
   const Item* peek() {
-    if (!has_) advance();
+    if (!has_) has_ = parseNext(item_);
     return has_ ? &item_ : nullptr;
   }
   void pop() { has_ = false; }
+
+  /// Appends every item before `end` to `out`. Each is parsed in place at the end of `out`
+  /// (no copy through the peeked item), the first at or after `end` is kept for the next call.
+  void takeUntil(Timestamp end, std::vector<Item>& out) {
+    if (has_) {
+      if (item_.t >= end) return;
+      out.push_back(item_);
+      has_ = false;
+    }
+    for (;;) {
+      Item& slot = out.emplace_back();
+      if (!parseNext(slot)) {
+        out.pop_back();
+        return;
+      }
+      if (slot.t >= end) {
+        item_ = slot;
+        has_ = true;
+        out.pop_back();
+        return;
+      }
+    }
+  }
 
   const LineReader& reader() const { return reader_; }
   std::size_t dropped() const { return dropped_; }
@@ -46,33 +74,33 @@ class TextStream {
 
   // Whether equal consecutive timestamps are allowed (events: yes; IMU and frames: no).
   bool allow_equal = false;
-  int width = 0, height = 0;
-  std::string image_path;  // filled by the images.txt parser
 
  private:
-  void advance() {
+  // Parses the next item in time order into `item`; false at the end of the file.
+  bool parseNext(Item& item) {
     std::string_view line;
     while (reader_.next(line)) {
-      const LineError e = parse_(line, item_, *this);
+      const LineError e = Parse(line, item, static_cast<LineContext&>(*this));
       if (e == LineError::Blank) continue;
+      if (e == LineError::OutOfSensor)
+        fail("event outside the " + std::to_string(width) + "x" + std::to_string(height) + " sensor: '" + std::string(line) + "'");
       if (e != LineError::None) fail(describe(e, layout_));
-      if (last_ && (item_.t < *last_ || (!allow_equal && item_.t == *last_))) {
+      if (last_ && (item.t < *last_ || (!allow_equal && item.t == *last_))) {
         if (tolerate_) {
           ++dropped_;
           continue;
         }
-        fail("timestamp " + seconds(item_.t) + (item_.t == *last_ ? " repeats" : " goes backwards from") +
+        fail("timestamp " + seconds(item.t) + (item.t == *last_ ? " repeats" : " goes backwards from") +
              " the previous line's " + seconds(*last_));
       }
-      last_ = item_.t;
-      has_ = true;
-      return;
+      last_ = item.t;
+      return true;
     }
+    return false;
   }
 
   LineReader reader_;
   const char* layout_;
-  Parser parse_;
   bool tolerate_;
   Item item_{};
   bool has_ = false;
@@ -80,36 +108,28 @@ class TextStream {
   std::size_t dropped_ = 0;
 };
 
-LineError eventParser(std::string_view line, Event& e, TextStream<Event>& s) {
-  const LineError err = parseEventLine(line, s.width, s.height, e);
-  if (err == LineError::OutOfSensor) {
-    s.fail("event outside the " + std::to_string(s.width) + "x" + std::to_string(s.height) + " sensor: '" +
-           std::string(line) + "'");
-  }
-  return err;
-}
+LineError eventParser(std::string_view line, Event& e, LineContext& c) { return parseEventLine(line, c.width, c.height, e); }
 
-LineError imuParser(std::string_view line, ImuSample& sample, TextStream<ImuSample>&) {
-  return parseImuLine(line, sample);
-}
+LineError imuParser(std::string_view line, ImuSample& sample, LineContext&) { return parseImuLine(line, sample); }
 
 struct FrameEntry {
   Timestamp t = 0;
 };
 
-LineError imageParser(std::string_view line, FrameEntry& f, TextStream<FrameEntry>& s) {
+LineError imageParser(std::string_view line, FrameEntry& f, LineContext& c) {
   std::string_view image;
   const LineError err = parseImageLine(line, f.t, image);
-  if (err == LineError::None) s.image_path.assign(image);
+  if (err == LineError::None) c.image_path.assign(image);
   return err;
 }
 
 }  // namespace
 
 struct EcdSource::Streams {
-  std::optional<TextStream<Event>> events;
-  std::optional<TextStream<ImuSample>> imu;
-  std::optional<TextStream<FrameEntry>> frames;
+  std::optional<TextStream<Event, eventParser>> events;
+  std::optional<TextStream<ImuSample, imuParser>> imu;
+  std::optional<TextStream<FrameEntry, imageParser>> frames;
+  std::size_t last_batch_events = 0;  // to reserve the next batch
   fs::path folder;
   Trajectory ground_truth;
   std::size_t gt_next = 0;
@@ -152,14 +172,14 @@ EcdSource::EcdSource(const fs::path& folder, EcdOptions options)
     return p;
   };
   if (fs::exists(folder / "imu.txt")) {
-    s.imu.emplace(folder / "imu.txt", "t ax ay az gx gy gz", imuParser, options.tolerate_disorder);
+    s.imu.emplace(folder / "imu.txt", "t ax ay az gx gy gz", options.tolerate_disorder);
     if (!s.imu->peek()) throw FileError((folder / "imu.txt").string(), "no IMU samples (the file is empty)");
     info_.has_imu = true;
   }
 
   int width = options.width, height = options.height;
   if (options.read_frames && fs::exists(folder / "images.txt")) {
-    s.frames.emplace(folder / "images.txt", "t images/frame_XXXXXXXX.png", imageParser, options.tolerate_disorder);
+    s.frames.emplace(folder / "images.txt", "t images/frame_XXXXXXXX.png", options.tolerate_disorder);
     if (s.frames->peek()) {
       info_.has_frames = true;
       if (width == 0 || height == 0) {  // the sensor size from the first image
@@ -180,7 +200,7 @@ EcdSource::EcdSource(const fs::path& folder, EcdOptions options)
   info_.height = height;
 
   if (options.read_events && (fs::exists(folder / "events.txt") || !info_.has_frames)) {
-    s.events.emplace(require("events.txt"), "t x y p", eventParser, options.tolerate_disorder);
+    s.events.emplace(require("events.txt"), "t x y p", options.tolerate_disorder);
     s.events->allow_equal = true;
     s.events->width = width;
     s.events->height = height;
@@ -208,19 +228,11 @@ std::optional<Batch> EcdSource::next() {
   const Timestamp end = *s.batch_start + batch_duration_;
   Batch b;
   if (s.events) {
-    while (const Event* e = s.events->peek()) {
-      if (e->t >= end) break;
-      b.events.push_back(*e);
-      s.events->pop();
-    }
+    b.events.reserve(s.last_batch_events + s.last_batch_events / 4 + 16);
+    s.events->takeUntil(end, b.events);
+    s.last_batch_events = b.events.size();
   }
-  if (s.imu) {
-    while (const ImuSample* x = s.imu->peek()) {
-      if (x->t >= end) break;
-      b.imu.push_back(*x);
-      s.imu->pop();
-    }
-  }
+  if (s.imu) s.imu->takeUntil(end, b.imu);
   if (s.frames) {
     while (const FrameEntry* f = s.frames->peek()) {
       if (f->t >= end) break;
