@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
                 "mean_yaw_error_deg_per_m %.4f\nate_rmse_m %.6f\nscale %.6f\n",
                 m.poses, m.distance, m.mean_position_error, m.mean_position_error_percent, m.mean_yaw_error_deg_per_m,
                 m.ate_rmse, m.transform.scale);
+    for (const auto& [from, to] : m.aligned_on) std::printf("aligned_on_s %.3f %.3f\n", from, to);
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "efio_eval: " << e.what() << '\n';

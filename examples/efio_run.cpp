@@ -213,7 +213,9 @@ void writeOutputs(const ModeReport& r, const fs::path& dir) {
       << ",\n  \"mean_position_error_m\": " << m.mean_position_error << ",\n  \"mean_position_error_percent\": "
       << m.mean_position_error_percent << ",\n  \"mean_yaw_error_deg_per_m\": " << m.mean_yaw_error_deg_per_m
       << ",\n  \"ate_rmse_m\": " << m.ate_rmse << ",\n  \"reinitializations\": " << run.stats.reinitializations
-      << ",\n  \"lost\": " << run.stats.lost << ",\n  \"gauges\": " << m.transforms.size() << ",\n  \"new_gauges_s\": [";
+      << ",\n  \"lost\": " << run.stats.lost << ",\n  \"gauges\": " << m.transforms.size() << ",\n  \"aligned_on_s\": [";
+    for (std::size_t i = 0; i < m.aligned_on.size(); ++i) j << (i ? ", " : "") << '[' << m.aligned_on[i][0] << ", " << m.aligned_on[i][1] << ']';
+    j << "],\n  \"new_gauges_s\": [";
     for (std::size_t i = 0; i < run.new_gauges.size(); ++i)
       j << (i ? ", " : "") << std::fixed << std::setprecision(9) << nsToSeconds(run.new_gauges[i]) << std::defaultfloat << std::setprecision(6);
     j << "],\n  \"relative_error_percent\": {";
@@ -233,7 +235,9 @@ void writeOutputs(const ModeReport& r, const fs::path& dir) {
     gt.x.push_back(a.gt[i].translation().x()), gt.y.push_back(a.gt[i].translation().y());
     est.x.push_back(e.x()), est.y.push_back(e.y());
   }
-  examples::Plot top(m.transforms.size() > 1 ? "top view (SE(3)-aligned on 3-8 s, each gauge on its own)" : "top view (SE(3)-aligned on 3-8 s)",
+  char span[64];
+  std::snprintf(span, sizeof span, "%.1f-%.1f s", m.aligned_on.front()[0], m.aligned_on.front()[1]);
+  examples::Plot top(std::string("top view (SE(3)-aligned on ") + span + (m.transforms.size() > 1 ? ", each gauge on its own)" : ")"),
                      "x [m]", "y [m]", true);
   top.add(gt), top.add(est);
   top.save((dir / "trajectory_top.png").string());

@@ -97,10 +97,23 @@ TEST_CASE("relative errors of a drift-free estimate are zero; of a scaled one, t
   }
 }
 
-TEST_CASE("too few estimated poses in the alignment span is a clear error", "[eval]") {
+TEST_CASE("a recording shorter than the alignment span is aligned on its first 5 s; too few poses is a clear error",
+          "[eval]") {
   const Trajectory gt = loop();
-  Trajectory est(gt.begin(), gt.begin() + 100);  // the first second only
-  CHECK_THROWS_WITH(eval::evaluate(gt, est), "align: too few poses in the alignment span (0)");
+  const SE3 offset(SO3::exp(Eigen::Vector3d(0.3, -0.2, 1.1)), Eigen::Vector3d(2, -1, 0.5));
+  const Trajectory moved = transformed(gt, 1.0, offset);
+  // The first 3.5 s: half a second in the 3-8 s span, too little to align on.
+  Trajectory est(moved.begin(), moved.begin() + 351);
+  const auto m = eval::evaluate(gt, est);
+  CHECK(m.mean_position_error < 1e-9);
+  REQUIRE(m.aligned_on.size() == 1);
+  CHECK(m.aligned_on[0][0] == Approx(0.0).margin(1e-9));
+  CHECK(m.aligned_on[0][1] == Approx(3.5));
+  // 2 s in the span: aligned there.
+  est.assign(moved.begin(), moved.begin() + 501);
+  CHECK(eval::evaluate(gt, est).aligned_on[0][0] == Approx(3.0));
+  est.assign(moved.begin() + 40, moved.begin() + 42);  // two poses cannot fix a rigid transform
+  CHECK_THROWS_WITH(eval::evaluate(gt, est), "align: too few poses in the alignment span (2)");
 }
 
 TEST_CASE("each gauge of a re-initialised estimate is aligned on its own", "[eval]") {

@@ -1,10 +1,12 @@
 #pragma once
 // The accuracy of an estimated trajectory against ground truth, as the paper reports it
 // (Table I): the estimate is aligned on a time span (default seconds 3–8 after the first
-// ground-truth pose), then the mean position error over the whole sequence in % of the
-// distance travelled and the mean yaw error in deg/m; plus the ATE RMSE and the relative
-// errors over sub-trajectory lengths (KITTI style, the paper's figure 5).
+// ground-truth pose; its first 5 s when that span holds less than 1 s of it), then the
+// mean position error over the whole sequence in % of the distance travelled and the
+// mean yaw error in deg/m; plus the ATE RMSE and the relative errors over sub-trajectory
+// lengths (KITTI style, the paper's figure 5).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -23,7 +25,8 @@ struct EvalParams {
   std::vector<double> relative_lengths_percent = {10, 20, 30, 40, 50};
   /// Times at which the estimate starts a new gauge (a re-initialisation: its position and
   /// yaw are not those of the gauge before). Each gauge is aligned on its own: on its part
-  /// of the alignment span, or when that is under 1 s, on its first 5 s.
+  /// of the alignment span, or when that is under 1 s (a gauge after the span, or a
+  /// recording shorter than 4 s), on its first 5 s.
   std::vector<Timestamp> new_gauges;
 };
 
@@ -69,6 +72,9 @@ struct Metrics {
   double ate_rmse = 0;                  ///< m
   SimilarityTransform transform;        ///< est → gt (the first gauge's)
   std::vector<SimilarityTransform> transforms;  ///< est → gt, per gauge (EvalParams::new_gauges)
+  /// Per gauge, the span its alignment used: s after the first ground-truth pose, first and
+  /// last pose (a gauge of fewer than 3 poses takes the gauge before's transform and span).
+  std::vector<std::array<double, 2>> aligned_on;
   std::vector<std::size_t> gauge;       ///< per pose
   std::vector<double> position_error;   ///< m, per pose
   std::vector<double> distance_at;      ///< m travelled at each pose
@@ -87,13 +93,15 @@ inline Metrics evaluate(const Trajectory& gt, const Trajectory& est, const EvalP
   Metrics m;
   m.poses = a.t.size();
   // Each gauge's alignment: on its poses in the alignment span (relative to the first
-  // ground-truth pose), or on its first 5 s when that span holds less than 1 s of it.
+  // ground-truth pose), or on its first 5 s when that span holds less than 1 s of it
+  // (aligned on a few poses at the end of a short recording, the error would be noise).
   const Timestamp t0 = gt.front().t;
   std::vector<std::size_t> gauge(a.t.size(), 0);
   for (std::size_t i = 0; i < a.t.size(); ++i)
     for (const Timestamp g : p.new_gauges) gauge[i] += a.t[i] >= g;
   const std::size_t gauges = a.t.empty() ? 1 : gauge.back() + 1;
   std::vector<SimilarityTransform> transforms(gauges);
+  std::vector<std::array<double, 2>> aligned_on(gauges);
   for (std::size_t k = 0; k < gauges; ++k) {
     std::vector<std::size_t> in_span, first;
     for (std::size_t i = 0; i < a.t.size(); ++i) {
@@ -103,11 +111,13 @@ inline Metrics evaluate(const Trajectory& gt, const Trajectory& est, const EvalP
       if (first.empty() || a.t[i] - a.t[first.front()] <= milliseconds(5000)) first.push_back(i);
     }
     const bool own_span = !in_span.empty() && a.t[in_span.back()] - a.t[in_span.front()] >= milliseconds(1000);
-    const auto& use = own_span || gauges == 1 ? in_span : first;
+    const auto& use = own_span ? in_span : first;
     if (k > 0 && use.size() < 3) {  // too short to align: the gauge before's
       transforms[k] = transforms[k - 1];
+      aligned_on[k] = aligned_on[k - 1];
       continue;
     }
+    if (!use.empty()) aligned_on[k] = {nsToSeconds(a.t[use.front()] - t0), nsToSeconds(a.t[use.back()] - t0)};
     std::vector<Eigen::Vector3d> pe, pg;
     for (const std::size_t i : use) {
       pe.push_back(a.est[i].translation());
@@ -119,6 +129,7 @@ inline Metrics evaluate(const Trajectory& gt, const Trajectory& est, const EvalP
   double sum = 0, sum2 = 0, yaw = 0;
   m.distance_at.push_back(0);
   m.transforms = transforms;
+  m.aligned_on = aligned_on;
   m.gauge = gauge;
   for (std::size_t i = 0; i < a.t.size(); ++i) {
     if (i > 0) m.distance_at.push_back(m.distance_at.back() + (a.gt[i].translation() - a.gt[i - 1].translation()).norm());
