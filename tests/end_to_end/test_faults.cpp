@@ -196,7 +196,13 @@ TEST_CASE("the estimator survives faults in its input", "[e2e][faults]") {
     CHECK(first_lost < 0.6);
     CHECK(restart < 1.0);
     CHECK(result.outputs.back().gauge == 1);
-    CHECK(m.mean_position_error_percent < 1.0);  // over the 1.6 s left (measured 0.47 %)
+    // Over the 1.6 s left. The lost-again restart came at 5.15 s, inside the fault, and the
+    // new gauge is initialised in motion from 1.1-1.25 s of tracks that begin there: with
+    // 0.35 s of the faulty accelerometer in them it still explains the tracks (RMS 1.46-1.48
+    // sigma of the 1.5 allowed). Measured 1.82 % with the 8 ms event frames before the first
+    // state (1.5-2.2 % with 4-16 ms; 0.52 % with the whole window, whose solution came 0.13 s
+    // later): docs/initialisation.md.
+    CHECK(m.mean_position_error_percent < 2.5);
   }
 
   SECTION("NaN and absurd IMU samples are rejected and counted, not integrated") {

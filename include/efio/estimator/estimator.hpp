@@ -461,7 +461,9 @@ class Estimator {
     w.t = b.t;
     w.predicted = *provisional_;
     state_ = provisional_;  // track() renders the event frame from the state
+    provisional_rendering_ = true;
     track(b, w);  // the tracks only: no keyframe, hover test or backend before the first state
+    provisional_rendering_ = false;
     state_.reset();
     std::vector<DynamicInitializer::Bearing> bearings;
     const auto collect = [&](const Frontend* f, std::size_t camera) {
@@ -521,7 +523,12 @@ class Estimator {
       const auto& cam = rig_.camera(camera::kEventCamera);
       const SE3 T_W_C = T_W_B * cam.T_B_C;
       auto t0 = Clock::now();
-      const auto events = window_.select(events_, b.t);
+      auto events = window_.select(events_, b.t);
+      if (provisional_rendering_ && p_.init.event_span > 0) {  // rotation only: less smear from the translation
+        const Timestamp from = b.t - p_.init.event_span;
+        events = events.subspan(static_cast<std::size_t>(
+            std::lower_bound(events.begin(), events.end(), from, [](const Event& e, Timestamp t) { return e.t < t; }) - events.begin()));
+      }
       if (events.size() >= p_.min_window_events) {
         // The body motion over the window, from the latest estimate before it.
         imu::NavState from = *state_;
@@ -874,6 +881,7 @@ class Estimator {
   std::unique_ptr<Backend> backend_;
   std::optional<imu::NavState> state_;  // the latest estimate
   imu::NavState handed_;                // the prediction of the frame last given to the backend
+  bool provisional_rendering_ = false;  // track() runs for an initialiser, at rotation-only poses
   double event_window_ = 0;  // s, the last event frame's window
   std::optional<imu::NavState> provisional_;  // before initialisation: the gyroscope's rotation, position zero
   std::map<Timestamp, std::size_t> provisional_frames_;  // frame time → bundle index, before initialisation

@@ -38,6 +38,16 @@ struct InitParams {
   /// Still time needed after a restart: the first start waits a full `still.window` (a
   /// camera put down for a moment is not yet still), a restart wants the estimate back.
   Duration still_restart_window = milliseconds(500);
+  /// Before the first state, the event frames whose tracks an initialiser in motion uses
+  /// are rendered with the gyroscope's rotation only, so the unknown translation smears
+  /// every corner by its image motion over the window (1 m/s at 1.5 m: 1.1 px per 8 ms),
+  /// and the corners are tracked along the smear. They are rendered from the last
+  /// `event_span` of the window only (0: the whole window). Against the true poses, the
+  /// median track's RMS bearing error fell from 0.009-0.011 to 0.002 rad on efio_sim's
+  /// shapes (15 000-event windows of 25-50 ms) and from 0.007 to 0.002 rad on its poster
+  /// (docs/initialisation.md). A scene too dark for `min_window_events` in that span has
+  /// no event frame until the first state.
+  Duration event_span = milliseconds(8);
   DynamicInitParams dynamic{};
 };
 

@@ -90,6 +90,7 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("keyframes.slow_parallax", &p.keyframes.slow_parallax, "px, keyframe beyond this parallax after keyframes.slow_frames frames");
   add("init.window", &p.init.still.window, "s of still data for static initialisation");
   add("init.restart_window", &p.init.still_restart_window, "s of still data for a static re-initialisation");
+  add("init.event_span", &p.init.event_span, "s; before the first state, event frames are rendered from this last part of the window (0: all)");
   add("init.dynamic.min_duration", &p.init.dynamic.min_duration, "s of tracks before the first in-motion attempt");
   add("init.dynamic.max_duration", &p.init.dynamic.max_duration, "s of tracks kept for the in-motion initialisation");
   add("init.dynamic.min_points", &p.init.dynamic.min_points, "points with parallax needed to initialise in motion");
