@@ -148,3 +148,21 @@ TEST_CASE("bad ECD input gives a clear error naming file and line", "[ecd]") {
     CHECK(source.dropped().events == 1);
   }
 }
+
+TEST_CASE("a gap of days between the streams is skipped, not stepped through batch by batch (found by fuzz_ecd)", "[ecd]") {
+  // The IMU at 1 ms, one event 69 days later: with 10 ms batches that was 6e8 empty
+  // batches, a hang.
+  const auto dir = efio::test::scratchDir("ecd-far-apart");
+  writeText(dir / "imu.txt", "0.001 0 0 0 0 0 9.8\n0.002 0 0 0 0 0 9.8\n");
+  writeText(dir / "events.txt", "6000001 11 20 1\n");
+  EcdSource source(dir);
+  std::size_t batches = 0, events = 0, imu = 0;
+  while (auto b = source.next()) {
+    ++batches;
+    events += b->events.size();
+    imu += b->imu.size();
+    REQUIRE(batches < 10);
+  }
+  CHECK(events == 1);
+  CHECK(imu == 2);
+}
