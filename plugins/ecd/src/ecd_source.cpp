@@ -217,23 +217,16 @@ EcdSource::~EcdSource() = default;
 
 std::optional<Batch> EcdSource::next() {
   auto& s = *streams_;
-  if (!s.batch_start) {  // the first batch starts at the earliest timestamp of any stream
-    Timestamp start = INT64_MAX;
-    if (s.imu) start = s.imu->peek()->t;
-    if (s.events && s.events->peek()) start = std::min(start, s.events->peek()->t);
-    if (s.frames && s.frames->peek()) start = std::min(start, s.frames->peek()->t);
-    if (!s.ground_truth.empty()) start = std::min(start, s.ground_truth.front().t);
-    s.batch_start = start;
-  }
-  {  // nothing for two batches or more (a gap, or a timestamp far off): skip to the next item
-    Timestamp next_t = INT64_MAX;
-    if (s.imu && s.imu->peek()) next_t = std::min(next_t, s.imu->peek()->t);
-    if (s.events && s.events->peek()) next_t = std::min(next_t, s.events->peek()->t);
-    if (s.frames && s.frames->peek()) next_t = std::min(next_t, s.frames->peek()->t);
-    if (s.gt_next < s.ground_truth.size()) next_t = std::min(next_t, s.ground_truth[s.gt_next].t);
-    if (next_t != INT64_MAX && next_t > *s.batch_start && next_t - *s.batch_start >= 2 * batch_duration_)
-      *s.batch_start += (next_t - *s.batch_start) / batch_duration_ * batch_duration_;
-  }
+  // The earliest timestamp still to come in any stream.
+  Timestamp next_t = INT64_MAX;
+  if (s.imu && s.imu->peek()) next_t = std::min(next_t, s.imu->peek()->t);
+  if (s.events && s.events->peek()) next_t = std::min(next_t, s.events->peek()->t);
+  if (s.frames && s.frames->peek()) next_t = std::min(next_t, s.frames->peek()->t);
+  if (s.gt_next < s.ground_truth.size()) next_t = std::min(next_t, s.ground_truth[s.gt_next].t);
+  if (!s.batch_start) s.batch_start = next_t;  // the first batch starts there
+  // Nothing for two batches or more (a gap, or a timestamp far off): skip to the next item.
+  if (next_t != INT64_MAX && next_t > *s.batch_start && next_t - *s.batch_start >= 2 * batch_duration_)
+    *s.batch_start += (next_t - *s.batch_start) / batch_duration_ * batch_duration_;
   const Timestamp end = *s.batch_start + batch_duration_;
   Batch b;
   if (s.events) {
