@@ -163,6 +163,25 @@ TEST_CASE("bad bags give a clear error naming the bag and topic", "[rosbag]") {
     CHECK_THROWS_WITH(RosbagSource(full), full + ": cannot read ROS bag (truncated or corrupt?): byte 13: record header length "
                                                  "4294967040 beyond the end of the file");
   }
+  SECTION("an index position or chunk position where no record begins (rosbag_storage would allocate 4 GiB: found by fuzz_rosbag)") {
+    for (const std::string field : {"index_pos=", "chunk_pos="}) {
+      const auto full = writeBag(dir, smallSequence());
+      std::ifstream in(full, std::ios::binary);
+      std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      in.close();
+      const std::size_t at = bytes.find(field);  // the first such field: the bag header's, the first chunk info's
+      REQUIRE(at != std::string::npos);
+      std::uint64_t pos;
+      std::memcpy(&pos, bytes.data() + at + field.size(), 8);
+      ++pos;  // one byte into the record it named
+      std::memcpy(bytes.data() + at + field.size(), &pos, 8);
+      std::ofstream(full, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+      const std::string expected = field == "index_pos=" ? "byte 13: index position " + std::to_string(pos) + ", where no record begins"
+                                                         : "chunk info for byte " + std::to_string(pos) + ", where no chunk begins";
+      CHECK_THROWS_WITH(RosbagSource(full), Catch::StartsWith(full + ": cannot read ROS bag (truncated or corrupt?): byte ") &&
+                                                Catch::EndsWith(expected));
+    }
+  }
   SECTION("a first line rosbag_storage would take for a bag's (found by fuzz_rosbag)") {
     const auto full = writeBag(dir, smallSequence());
     std::fstream f(full, std::ios::binary | std::ios::in | std::ios::out);

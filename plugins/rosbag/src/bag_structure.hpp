@@ -5,13 +5,15 @@
 //   int32 header_len, header (fields: int32 len, "name=value"), int32 data_len, data
 // and a chunk's data holds such records again (when stored uncompressed); the index
 // records after a chunk give the offsets of its messages, which rosbag_storage reads as
-// record headers without a check.
+// record headers without a check. So are two other offsets: the bag header's index_pos
+// (where the connection records begin) and each chunk info record's chunk_pos.
 #include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <set>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "efio/core/error.hpp"
@@ -40,7 +42,11 @@ class BagStructure {
     std::vector<char> header, data;
     std::set<std::uint32_t> messages;  // where the last uncompressed chunk's messages begin
     bool chunk_known = false;
+    std::set<std::uint64_t> records, chunks;  // where top-level records and chunks begin
+    std::vector<std::pair<std::uint64_t, std::uint64_t>> chunk_refs;  // (chunk info record, its chunk_pos)
+    std::uint64_t index_pos = 0;
     while (at < size) {
+      records.insert(at);
       const std::uint32_t header_len = length(in, at, size, "record header length");
       header.resize(header_len);
       read(in, header.data(), header_len);
@@ -48,6 +54,7 @@ class BagStructure {
       const std::uint64_t data_at = at + 4 + header_len;
       const std::uint32_t data_len = length(in, data_at, size, "record data length");
       if (op == kChunk) {
+        chunks.insert(at);
         const std::string compression = field(header, "compression");
         const std::uint32_t chunk_size = number<std::uint32_t>(header, "size", at + 4);
         if (chunk_size > kMaxChunk) fail(at, "chunk of " + std::to_string(chunk_size) + " bytes (limit " + std::to_string(kMaxChunk) + ")");
@@ -80,15 +87,22 @@ class BagStructure {
         read(in, data.data(), data_len);
         fields(data, data_at + 4, false);
       } else {
-        if (op == kBagHeader && number<std::uint64_t>(header, "index_pos", at + 4) > size) fail(at, "index position beyond the end of the file");
+        if (op == kBagHeader) index_pos = number<std::uint64_t>(header, "index_pos", at + 4);
+        if (op == kChunkInfo) chunk_refs.emplace_back(at, number<std::uint64_t>(header, "chunk_pos", at + 4));
         in.seekg(static_cast<std::streamoff>(data_at + 4 + data_len));
       }
       at = data_at + 4 + data_len;
     }
+    // 0 is an unindexed bag, which rosbag_storage reports itself.
+    if (index_pos != 0 && !records.count(index_pos))
+      fail(kMagic, "index position " + std::to_string(index_pos) + ", where no record begins");
+    for (const auto& [info, chunk_pos] : chunk_refs)
+      if (!chunks.count(chunk_pos)) fail(info, "chunk info for byte " + std::to_string(chunk_pos) + ", where no chunk begins");
   }
 
  private:
-  static constexpr std::uint8_t kMessageData = 0x02, kBagHeader = 0x03, kIndexData = 0x04, kChunk = 0x05, kConnection = 0x07;
+  static constexpr std::uint8_t kMessageData = 0x02, kBagHeader = 0x03, kIndexData = 0x04, kChunk = 0x05, kChunkInfo = 0x06,
+                                 kConnection = 0x07;
 
   [[noreturn]] void fail(std::uint64_t at, const std::string& what) const {
     throw FileError(path_, "cannot read ROS bag (truncated or corrupt?): byte " + std::to_string(at) + ": " + what);
