@@ -461,9 +461,7 @@ class Estimator {
     w.t = b.t;
     w.predicted = *provisional_;
     state_ = provisional_;  // track() renders the event frame from the state
-    provisional_rendering_ = true;
     track(b, w);  // the tracks only: no keyframe, hover test or backend before the first state
-    provisional_rendering_ = false;
     state_.reset();
     std::vector<DynamicInitializer::Bearing> bearings;
     const auto collect = [&](const Frontend* f, std::size_t camera) {
@@ -524,7 +522,7 @@ class Estimator {
       const SE3 T_W_C = T_W_B * cam.T_B_C;
       auto t0 = Clock::now();
       auto events = window_.select(events_, b.t);
-      if (provisional_rendering_ && p_.init.event_span > 0) {  // rotation only: less smear from the translation
+      if (provisional_ && p_.init.event_span > 0) {  // before the first state, rotation only: less smear from the translation
         const Timestamp from = b.t - p_.init.event_span;
         events = events.subspan(static_cast<std::size_t>(
             std::lower_bound(events.begin(), events.end(), from, [](const Event& e, Timestamp t) { return e.t < t; }) - events.begin()));
@@ -881,9 +879,9 @@ class Estimator {
   std::unique_ptr<Backend> backend_;
   std::optional<imu::NavState> state_;  // the latest estimate
   imu::NavState handed_;                // the prediction of the frame last given to the backend
-  bool provisional_rendering_ = false;  // track() runs for an initialiser, at rotation-only poses
   double event_window_ = 0;  // s, the last event frame's window
-  std::optional<imu::NavState> provisional_;  // before initialisation: the gyroscope's rotation, position zero
+  // Before the first state: the gyroscope's rotation, position zero (reset when a state begins).
+  std::optional<imu::NavState> provisional_;
   std::map<Timestamp, std::size_t> provisional_frames_;  // frame time → bundle index, before initialisation
   std::optional<std::size_t> adopted_;  // the bundle whose tracks the initialisation handed over
   bool fresh_ = false;                  // state_ comes from initialisation: no IMU link yet
