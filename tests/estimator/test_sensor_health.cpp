@@ -52,9 +52,34 @@ TEST_CASE("the usable area excludes clipped and near-black pixels and the patch 
   CHECK(f == Approx(148.0 / 240.0).epsilon(1e-12));
   CHECK(usable.at<std::uint8_t>(90, 147) == 255);
   CHECK(usable.at<std::uint8_t>(90, 148) == 0);
-  img.rowRange(0, 60).setTo(3);  // and the top third black
-  CHECK(efio::features::usableArea(img, usable, p) == Approx((148.0 / 240.0) * (180.0 - 60 - 12) / 180.0).epsilon(1e-12));
+  img.rowRange(0, 60).setTo(3);  // and the top third black: noise, but near the texture
+  // Lit (over 3x3) from row 61; black rows 37..59 are within 24 px of it, so a patch (12 px)
+  // may reach row 37: from row 49 on, and 12 px off the clipped columns as before.
+  CHECK(efio::features::usableArea(img, usable, p) == Approx((148.0 / 240.0) * (180.0 - 49) / 180.0).epsilon(1e-12));
+  CHECK(usable.at<std::uint8_t>(49, 90) == 255);
+  CHECK(usable.at<std::uint8_t>(48, 90) == 0);
   CHECK(efio::features::usableArea(texture(), usable, p) == 1.0);
+  // Dim all over (the lights out): nothing is lit, so every near-black pixel is noise.
+  cv::Mat dim(180, 240, CV_8UC1);
+  cv::randu(dim, 0, p.edge_dn);  // 0..23
+  CHECK(efio::features::usableArea(dim, usable, p) == 0.0);
+  cv::Mat hot(180, 240, CV_8UC1, cv::Scalar(3));
+  hot.at<std::uint8_t>(90, 120) = 200;  // a hot pixel in the dark is no lit area
+  CHECK(efio::features::usableArea(hot, usable, p) == 0.0);
+  // A black square on grey: lit from 2 px off it (the 3x3 min), so its pixels up to 24 px
+  // further (rows 50..72 on the top side) are not noise, and a patch may be centred 11 px
+  // into it: its corner is usable.
+  cv::Mat square(180, 240, CV_8UC1, cv::Scalar(70));
+  square(cv::Rect(80, 50, 60, 60)).setTo(2);  // columns 80..139, rows 50..109
+  efio::features::usableArea(square, usable, p);
+  CHECK(usable.at<std::uint8_t>(50, 80) == 255);  // the corner
+  CHECK(usable.at<std::uint8_t>(60, 90) == 255);  // its patch reaches (72, 102), not noise
+  CHECK(usable.at<std::uint8_t>(61, 91) == 0);    // its patch reaches (73, 103), noise
+  efio::features::UsableAreaParams unlit = p;  // nothing counts as lit: every near-black pixel is noise
+  unlit.edge_dn = 256;
+  efio::features::usableArea(square, usable, unlit);
+  CHECK(usable.at<std::uint8_t>(50 - 12, 80) == 0);
+  CHECK(usable.at<std::uint8_t>(50 - 13, 80) == 255);
 
   SensorHealth health;
   health.beginFrame();
