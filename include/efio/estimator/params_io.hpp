@@ -106,8 +106,8 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("still.min_rate", &p.still_events.min_rate, "events/s; below it the sensor is still");
   add("hold.px", &p.hold_px, "px; a hover when the median track motion (rotation removed) over hold.frames frames is below; it ends when they moved this much since");
   add("health.saturated_dn", &p.health.usable.saturated_dn, "8 bit; frame pixels at or above are clipped (unusable)");
-  add("health.dark_dn", &p.health.usable.dark_dn, "8 bit; frame pixels at or below are noise (unusable) unless beside an edge");
-  add("health.edge_dn", &p.health.usable.edge_dn, "8 bit; a near-black pixel this close (health.margin) to one this bright is an edge's dark side (usable)");
+  add("health.dark_dn", &p.health.usable.dark_dn, "8 bit; frame pixels at or below are noise (unusable) unless near a lit area (health.edge_dn)");
+  add("health.edge_dn", &p.health.usable.edge_dn, "8 bit; lit: at least this over 3x3 pixels, not clipped; a near-black pixel within 2 health.margin of a lit one is an edge's dark side");
   add("health.margin", &p.health.usable.margin, "px; no feature patch reaches an unusable pixel this close");
   add("health.min_usable_fraction", &p.health.min_usable_fraction, "a frame with less usable area is not tracked");
   add("health.agree_px", &p.health.agree_px, "px; a track this close to its landmark at the IMU prediction agrees");
