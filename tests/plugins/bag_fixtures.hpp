@@ -3,6 +3,9 @@
 // triggers of the real recordings (real-data/rosbag-event-packet, rosbag2-event-packet) as
 // their upstream tests count them.
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -11,6 +14,12 @@
 #include "efio/plugins/rosmsg/message_decoder.hpp"
 
 namespace efio::test {
+
+/// A file's bytes (a bag to corrupt, a file to compress).
+inline std::string slurp(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
 
 /// An event_camera_msgs/EventPacket of a 640x480 sensor.
 inline bag::EventPacketMsg packet(Timestamp stamp, const std::string& encoding, std::vector<std::uint8_t> events) {

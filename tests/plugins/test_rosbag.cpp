@@ -19,6 +19,7 @@ using efio::readAll;
 using efio::test::littleEndian;
 using efio::test::packet;
 using efio::test::checkSame;
+using efio::test::slurp;
 using efio::test::smallSequence;
 using efio::test::writeSliced;
 using efio::bag::RosbagSource;
@@ -117,8 +118,7 @@ TEST_CASE("bad bags give a clear error naming the bag and topic", "[rosbag]") {
   }
   SECTION("a truncated bag") {
     const auto full = writeBag(dir, smallSequence());
-    std::ifstream in(full, std::ios::binary);
-    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string bytes = slurp(full);
     const auto cut = (dir / "cut.bag").string();
     std::ofstream(cut, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 2));
     CHECK_THROWS_WITH(readAll(*std::make_unique<RosbagSource>(cut)),
@@ -126,9 +126,7 @@ TEST_CASE("bad bags give a clear error naming the bag and topic", "[rosbag]") {
   }
   SECTION("an index entry that points inside a record (rosbag_storage would read past its buffer: found by fuzz_rosbag)") {
     const auto full = writeBag(dir, smallSequence());
-    std::ifstream in(full, std::ios::binary);
-    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    in.close();
+    std::string bytes = slurp(full);
     const auto u32 = [&](std::size_t at) {
       std::uint32_t v;
       std::memcpy(&v, bytes.data() + at, 4);
@@ -166,9 +164,7 @@ TEST_CASE("bad bags give a clear error naming the bag and topic", "[rosbag]") {
   SECTION("an index position or chunk position where no record begins (rosbag_storage would allocate 4 GiB: found by fuzz_rosbag)") {
     for (const std::string field : {"index_pos=", "chunk_pos="}) {
       const auto full = writeBag(dir, smallSequence());
-      std::ifstream in(full, std::ios::binary);
-      std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-      in.close();
+      std::string bytes = slurp(full);
       const std::size_t at = bytes.find(field);  // the first such field: the bag header's, the first chunk info's
       REQUIRE(at != std::string::npos);
       std::uint64_t pos;

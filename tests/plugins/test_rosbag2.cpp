@@ -24,6 +24,7 @@ using efio::bag::Ros2BagWriter;
 using efio::bag::Wire;
 using efio::test::littleEndian;
 using efio::test::packet;
+using efio::test::slurp;
 namespace fs = std::filesystem;
 
 namespace {
@@ -236,10 +237,6 @@ TEST_CASE("an event packet whose times leave the clock's range is an error, not 
 
 namespace {
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
 std::string zstd(const std::string& bytes) {
   std::string out(ZSTD_compressBound(bytes.size()), '\0');
   const std::size_t n = ZSTD_compress(out.data(), out.size(), bytes.data(), bytes.size(), 3);
@@ -460,8 +457,7 @@ TEST_CASE("bad ROS 2 bags give a clear error naming the file, field or topic", "
       efio::test::writeSliced(w, efio::test::smallSequence());
     }
     const fs::path file = bag / "mcap_0.mcap";
-    std::ifstream in(file, std::ios::binary);
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string bytes = slurp(file);
     const fs::path bad = dir / "bad.mcap";
     const auto write = [&](const std::string& b) { std::ofstream(bad, std::ios::binary) << b; };
     write("not an mcap file at all");
