@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <cstdint>
 #include <cstring>
 
 #include "efio/io/parse.hpp"
@@ -25,11 +26,15 @@ TEST_CASE("decimal seconds parse exactly to nanoseconds", "[parse]") {
   CHECK(seconds(".25") == 250'000'000);
   CHECK(seconds("-0.5") == -500'000'000);
   CHECK(seconds("1.5e-3") == 1'500'000);
+  CHECK(seconds("9223372036.854775807") == INT64_MAX);  // the last time 64-bit ns hold
+  CHECK(seconds("-9223372036.854775807") == -INT64_MAX);
 }
 
 TEST_CASE("non-numbers are rejected", "[parse]") {
   Timestamp t = 0;
-  for (const char* bad : {"", "abc", ".", "-", "nan", "1e300", "-2e10"}) {  // the last two: beyond 64-bit ns
+  // The last five do not fit in 64-bit ns; the fuzzer found the ten-digit ones.
+  for (const char* bad : {"", "abc", ".", "-", "nan", "1e300", "-2e10", "9223372037.", "9223372036.854775808",
+                          "0009999999999", "99999999999"}) {
     INFO(bad);
     CHECK(efio::io::parseSeconds(bad, bad + std::strlen(bad), t) == nullptr);
   }

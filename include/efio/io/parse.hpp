@@ -56,7 +56,10 @@ inline const char* parseSeconds(const char* first, const char* last, Timestamp& 
     return end;
   }
   for (int i = frac_digits; i < 9; ++i) frac *= 10;
-  std::int64_t ns = whole * kNanosecondsPerSecond + frac + (round_up ? 1 : 0);
+  const std::int64_t below_second = frac + (round_up ? 1 : 0);
+  // The digit loop stops at ten digits; 9223372036.854775807 s is the last that fits.
+  if (whole > (INT64_MAX - below_second) / kNanosecondsPerSecond) return nullptr;
+  const std::int64_t ns = whole * kNanosecondsPerSecond + below_second;
   out = negative ? -ns : ns;
   return p;
 }
