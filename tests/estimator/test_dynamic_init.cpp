@@ -24,6 +24,7 @@ struct Outcome {
   DynamicInitializer::Status status = DynamicInitializer::Status::Collecting;
   std::string reason;
   double after = 0;  // s of data when it initialised
+  double noise = 0;  // the bearings' noise it measured, in bearing_sigma
   imu::NavState state, truth;
 };
 
@@ -65,6 +66,7 @@ Outcome run(const Motion& m, double t0, double seconds, unsigned seed, double no
     }
     out.status = init.addFrame(secondsToNs(t), imu, bearings);
     out.reason = init.reason();
+    out.noise = init.measuredNoise();
     if (out.status == DynamicInitializer::Status::Initialized) {
       out.after = t - t0;
       out.state = init.state();
@@ -100,6 +102,22 @@ TEST_CASE("dynamic initialisation: hand-held 6-DoF motion started at full speed"
     CHECK(std::abs(o.state.v_W.norm() - o.truth.v_W.norm()) < 0.03);  // m/s
     CHECK(std::abs(o.state.v_W.z() - o.truth.v_W.z()) < 0.03);
     CHECK(o.truth.v_W.norm() > 0.1);  // it was moving
+  }
+}
+
+TEST_CASE("dynamic initialisation measures the bearings' noise from its residuals", "[dynamic-init]") {
+  sim::TrajectoryParams tp;
+  tp.seed = 4;
+  const sim::Trajectory traj(SE3(), tp);
+  const double sigma = estimator::DynamicInitParams{}.bearing_sigma[1];  // the bearings are the frames'
+  for (const double noise : {0.0005, 0.001, 0.0018}) {
+    const Outcome o = run({[&](double t) { return traj.at(secondsToNs(t)); }}, 5.0, 2.0, 4, noise);
+    INFO("noise " << noise << " rad: " << o.reason);
+    REQUIRE(o.status == DynamicInitializer::Status::Initialized);
+    // Never much below the true noise (the start would claim too small a σ), and at most 30 %
+    // above it: the residuals are the linear solution's, not the refined one's.
+    CHECK(o.noise > 0.9 * noise / sigma);
+    CHECK(o.noise < 1.3 * noise / sigma);
   }
 }
 

@@ -52,6 +52,9 @@ struct DynamicInitParams {
   /// smear along the translation (about 1 px at f = 200); the frames' corners do not.
   std::array<double, 2> bearing_sigma = {0.005, 0.002};
   double max_rms_sigmas = 1.5;       ///< RMS bearing error of the solution, in bearing_sigma
+  /// The velocity's uncertainty takes the bearings' noise as the linear solution's
+  /// residuals measure it, but never below this fraction of bearing_sigma
+  double min_noise_scale = 0.5;
   /// rad/s: the gyroscope bias is not estimated in motion (over half a second a bias
   /// turns the bearings as a sideways velocity does, in front of a plane exactly), so the
   /// sliding window starts with this looser prior on it than after a still start
@@ -95,6 +98,9 @@ class DynamicInitializer {
   const std::map<std::uint64_t, Eigen::Vector3d>& landmarks() const { return landmarks_; }
   /// The body's pose at each frame of the solution, by frame time, in W.
   const std::map<Timestamp, SE3>& poses() const { return poses_; }
+  /// The bearings' noise the last attempt's linear solution measured, in bearing_sigma
+  /// (0 before an attempt got that far).
+  double measuredNoise() const { return measured_noise_; }
 
  private:
   struct Frame {
@@ -123,6 +129,7 @@ class DynamicInitializer {
   imu::NavState state_;
   std::map<std::uint64_t, Eigen::Vector3d> landmarks_;
   std::map<Timestamp, SE3> poses_;
+  double measured_noise_ = 0;
 };
 
 }  // namespace efio::estimator

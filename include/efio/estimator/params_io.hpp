@@ -98,6 +98,7 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("init.dynamic.min_excitation", &p.init.dynamic.min_excitation, "m/s^2, RMS of the specific force about its mean (rotation removed)");
   add("init.dynamic.max_gravity_error", &p.init.dynamic.max_gravity_error, "relative error of the solved |g| accepted");
   add("init.dynamic.max_velocity_sigma", &p.init.dynamic.max_velocity_sigma, "m/s, the velocity's uncertainty accepted");
+  add("init.dynamic.min_noise_scale", &p.init.dynamic.min_noise_scale, "the velocity's uncertainty uses the measured bearing noise, at least this fraction of bearing_sigma");
   add("init.dynamic.bearing_sigma_events", &p.init.dynamic.bearing_sigma[0], "rad, an event-frame bearing's noise before initialisation");
   add("init.dynamic.bearing_sigma_frames", &p.init.dynamic.bearing_sigma[1], "rad, a frame bearing's noise");
   add("init.dynamic.max_rms_sigmas", &p.init.dynamic.max_rms_sigmas, "RMS bearing error of the solution accepted, in bearing sigmas");

@@ -76,6 +76,7 @@ inline void DynamicInitializer::reset() {
   imu_.clear();
   landmarks_.clear();
   poses_.clear();
+  measured_noise_ = 0;
   status_ = Status::Collecting;
   reason_ = "collecting tracks for the dynamic initialisation";
 }
@@ -255,10 +256,26 @@ inline bool DynamicInitializer::solve() {
     reason_ = detail::format("waiting: gravity solves to %.2f m/s^2, not %.2f (too little parallax or acceleration)", g.norm(), p_.gravity);
     return false;
   }
-  // The velocity's uncertainty from the bearings' noise: with too little acceleration the
-  // scale, and so the velocity, is free.
+  // The velocity's uncertainty: with too little acceleration the scale, and so the
+  // velocity, is free. The bearings' noise in it is what the residuals measure per degree
+  // of freedom (2 per view, less 3 per point and 6 in y), in bearing_sigma: tracks are
+  // often less noisy than the σ that weighs them, and a σ too large only delays the start
+  // (E+I on the suite's shapes by 0.3-0.6 s). Not below min_noise_scale σ, though.
+  double residual_sum = 0;
+  std::size_t n_views = 0;
+  for (const std::uint64_t id : points) {
+    double point_rms;
+    bool in_front;
+    bearingErrors(id, point_rms, in_front);
+    residual_sum += point_rms * point_rms * static_cast<double>(views[id].size());
+    n_views += views[id].size();
+  }
+  const double dof = 2.0 * static_cast<double>(n_views) - 3.0 * static_cast<double>(points.size()) - 6.0;
+  measured_noise_ = dof > 0 ? std::sqrt(residual_sum / dof) : 1.0;
+  const double noise_scale = std::max(p_.min_noise_scale, measured_noise_);
   const detail::Matrix6d cov = S.inverse();  // the rows are in units of their σ
-  const double sigma_v = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov.topLeftCorner<3, 3>()).eigenvalues().maxCoeff()));
+  const double sigma_v =
+      noise_scale * std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov.topLeftCorner<3, 3>()).eigenvalues().maxCoeff()));
   if (!std::isfinite(sigma_v) || sigma_v > p_.max_velocity_sigma) {
     reason_ = detail::format("waiting: the velocity is not observable yet (sigma %.3f m/s > %.3f): too little acceleration", sigma_v,
                      p_.max_velocity_sigma);
@@ -325,7 +342,8 @@ inline bool DynamicInitializer::solve() {
   reason_ = detail::format("initialised in motion from %.2f s of tracks", last.dt) +
             detail::format(" (%.0f points, speed %.2f m/s,", static_cast<double>(points.size()), state_.v_W.norm()) +
             detail::format(" |g| %.2f m/s^2 before it was fixed, velocity sigma %.3f m/s,", g_refined, sigma_v) +
-            detail::format(" RMS %.2f sigma, excitation %.2f m/s^2)", rms, excitation);
+            detail::format(" RMS %.2f sigma, excitation %.2f m/s^2,", rms, excitation) +
+            detail::format(" bearing noise %.2f sigma)", measured_noise_);
   return true;
 }
 
