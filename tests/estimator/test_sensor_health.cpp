@@ -210,6 +210,39 @@ TEST_CASE("an estimate without visual residuals for too long is blind", "[estima
   CHECK(health.afterOptimization(r) == Verdict::Blind);
 }
 
+TEST_CASE("an estimate blind while a sensor tracks on is adrift", "[estimator][health]") {
+  SensorHealthParams p;
+  p.max_blind_frames = 3;
+  p.max_adrift_frames = 5;  // new_view_min_tracks 20
+  SensorHealth health(p);
+  efio::backend::OptimizationReport r;
+  r.imu_chi2 = 15;
+  r.newest = {4, 5};  // blind
+  // One frame: `n` event tracks, the frames tracking nothing.
+  const auto frame = [&](int n, bool held = false) {
+    health.beginFrame();
+    FakeFrontend f;
+    for (int i = 0; i < n; ++i) f.add(1, Eigen::Vector2f(20.0f + 5.0f * static_cast<float>(i), 90.0f), 30.0);
+    health.observeTracks(SensorHealth::kEvents, f, 1, efio::SE3());
+    return health.afterOptimization(r, held);
+  };
+  for (int i = 0; i < 3; ++i) CHECK(frame(25) == Verdict::Healthy);
+  CHECK(frame(25) == Verdict::Blind);
+  CHECK(frame(25) == Verdict::Adrift);  // the 5th blind frame with 25 tracks
+  health.restart();
+  // 19 tracks (a dark scene, a blank wall): blind for as long as it lasts, never adrift.
+  for (int i = 0; i < 3; ++i) CHECK(frame(19) == Verdict::Healthy);
+  for (int i = 0; i < 20; ++i) CHECK(frame(19) == Verdict::Blind);
+  // The tracks come back: adrift only after 5 such frames in a row.
+  for (int i = 0; i < 4; ++i) CHECK(frame(20) == Verdict::Blind);
+  CHECK(frame(19) == Verdict::Blind);
+  for (int i = 0; i < 4; ++i) CHECK(frame(20) == Verdict::Blind);
+  CHECK(frame(20) == Verdict::Adrift);
+  // Held by the still or hold prior: neither blind nor adrift.
+  health.restart();
+  for (int i = 0; i < 20; ++i) CHECK(frame(40, true) == Verdict::Healthy);
+}
+
 TEST_CASE("a new view: every sensor's tracks end at once, on consecutive fresh frames", "[estimator][health]") {
   // Tracks 0..n-1 seen in `frame`; the first `continued` of them also in the frame before.
   const auto tracks = [](std::size_t frame, int n, int continued) {

@@ -821,15 +821,18 @@ class Estimator {
     const Verdict verdict = r.diverged ? Verdict::Healthy : health_.afterOptimization(r.report, o.still || o.hold, r.disowned);
     if (verdict == Verdict::Blind && o.status == TrackingStatus::Tracking) o.status = TrackingStatus::ImuOnly;
     const bool relost = verdict == Verdict::Lost && last_lost_ && o.t - *last_lost_ < p_.relost_window;
-    if (r.failed || verdict == Verdict::Lost) {
+    const bool adrift = verdict == Verdict::Adrift;
+    if (r.failed || verdict == Verdict::Lost || adrift) {
       // The best guess is the last healthy estimate, carried forward by the IMU alone.
       r.state = recoverFromLoss(r.state);
       o.status = TrackingStatus::Lost;
       setState(o, r.state);
       ++stats_.lost;
-      if (r.failed || relost) {
-        // The optimisation diverged, or the restart from the last healthy estimate did
-        // not hold: the Initializer starts over from the next frame.
+      if (r.failed || relost || adrift) {
+        // The optimisation diverged, the restart from the last healthy estimate did not
+        // hold, or the tracks have found nothing to fit for health.max_adrift_frames (the
+        // last healthy estimate is older still): the Initializer starts over from the next
+        // frame.
         last_lost_.reset();
         reinitialize_ = true;
       } else {

@@ -120,6 +120,8 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("health.lost_frames", &p.health.lost_frames, "frames of the lost test");
   add("health.min_visual", &p.health.min_visual, "fewer visual residuals kept: a blind frame");
   add("health.max_blind_frames", &p.health.max_blind_frames, "blind frames in a row beyond which the estimate is IMU-only");
+  add("health.max_adrift_frames", &p.health.max_adrift_frames,
+      "blind frames in a row, each with a sensor tracking new_view_min_tracks, after which the estimate starts over");
   add("hold.max_landmarks", &p.hold_max_landmarks, "a hold begins only in a window with fewer landmarks");
   add("hold.frames", &p.hold_frames, "frames over which the hover test measures motion");
   add("hold.release_frames", &p.hold_release_frames, "frames (at most) over which a hold's motion is measured to end it (below the track history, 40)");

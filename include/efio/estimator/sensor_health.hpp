@@ -79,6 +79,13 @@ struct SensorHealthParams {
   /// `max_blind_frames` frames in a row: the IMU alone carries the estimate.
   std::size_t min_visual = 10;
   std::size_t max_blind_frames = 24;
+  /// Adrift: blind for `max_adrift_frames` frames in a row while a sensor tracked at least
+  /// `new_view_min_tracks` tracks at every one of them. The tracks go on, yet none gives a
+  /// residual: the estimate's poses are too far off to triangulate them or to keep its
+  /// landmarks (a start in motion whose window went wrong, E+I on fast shapes: 3 s of
+  /// imu-only at 3-6 m/s against a true 1 m/s). Darkness or a blank view leaves too few
+  /// tracks to be judged so; with the frames going dark the events' tracks still count.
+  std::size_t max_adrift_frames = 24;
   /// A new view: on every sensor of the configuration, tracked at this frame and the one
   /// before with at least `new_view_min_tracks` tracks then, fewer than `new_view_survival`
   /// of them went on (a kidnap, a cut in the recording). Fast motion ends tracks one by one
@@ -114,6 +121,7 @@ enum class Verdict {
   Healthy,
   Blind,  ///< no sensor constrains the estimate any more: the IMU alone, drifting
   Lost,   ///< the IMU and the tracks cannot be reconciled
+  Adrift,  ///< blind while the tracks go on: the estimate is too far off to use them
 };
 
 class SensorHealth {
@@ -230,6 +238,10 @@ class SensorHealth {
   /// `disowned`: the frame's disowned() verdict.
   Verdict afterOptimization(const backend::OptimizationReport& r, bool held = false, bool disowned = false) {
     blind_ = r.newest[0] + r.newest[1] < p_.min_visual && !held ? blind_ + 1 : 0;
+    const bool tracking = std::any_of(sensors_.begin(), sensors_.end(), [&](const SensorState& s) {
+      return s.tracked && s.tracks >= p_.new_view_min_tracks;
+    });
+    adrift_ = blind_ > 0 && tracking ? adrift_ + 1 : 0;
     if (r.imu_chi2 >= 0) recent_chi2_.push_back(r.imu_chi2);
     while (recent_chi2_.size() > p_.lost_frames) recent_chi2_.pop_front();
     if (disowned && !held) return Verdict::Lost;
@@ -237,6 +249,7 @@ class SensorHealth {
       std::vector<double> v(recent_chi2_.begin(), recent_chi2_.end());
       if (upperMedian(v) > p_.lost_imu_chi2) return Verdict::Lost;
     }
+    if (adrift_ >= p_.max_adrift_frames) return Verdict::Adrift;
     return blind_ > p_.max_blind_frames ? Verdict::Blind : Verdict::Healthy;
   }
 
@@ -244,6 +257,7 @@ class SensorHealth {
   void restart() {
     recent_chi2_.clear();
     blind_ = 0;
+    adrift_ = 0;
     last_ = {};
     disowning_ = {};
   }
@@ -255,7 +269,8 @@ class SensorHealth {
   std::array<SensorState, 2> sensors_{};
   int main_ = kFrames;
   std::deque<double> recent_chi2_;
-  std::size_t blind_ = 0;  // frames in a row without visual residuals
+  std::size_t blind_ = 0;   // frames in a row without visual residuals
+  std::size_t adrift_ = 0;  // of them, in a row, with a sensor tracking (max_adrift_frames)
   struct Last {
     std::optional<std::size_t> frame;  // the sensor's previous tracked frame
     std::size_t tracks = 0;            // its tracks then
