@@ -225,6 +225,25 @@ inline bool DynamicInitializer::solve() {
     }
     rms = std::sqrt(sum / static_cast<double>(views[id].size()));
   };
+  // Every point's bearing errors at the current solution.
+  struct Fit {
+    double point_sum = 0;  // of the points' squared RMS
+    double view_sum = 0;   // of the views' squared errors
+    std::size_t views = 0, behind = 0;
+  };
+  const auto fit = [&] {
+    Fit f;
+    for (const std::uint64_t id : points) {
+      double rms;
+      bool in_front;
+      bearingErrors(id, rms, in_front);
+      f.point_sum += rms * rms;
+      f.view_sum += rms * rms * static_cast<double>(views[id].size());
+      f.views += views[id].size();
+      f.behind += !in_front;
+    }
+    return f;
+  };
 
   build(false);
   y = S.ldlt().solve(s);
@@ -261,17 +280,9 @@ inline bool DynamicInitializer::solve() {
   // of freedom (2 per view, less 3 per point and 6 in y), in bearing_sigma: tracks are
   // often less noisy than the σ that weighs them, and a σ too large only delays the start
   // (E+I on the suite's shapes by 0.3-0.6 s). Not below min_noise_scale σ, though.
-  double residual_sum = 0;
-  std::size_t n_views = 0;
-  for (const std::uint64_t id : points) {
-    double point_rms;
-    bool in_front;
-    bearingErrors(id, point_rms, in_front);
-    residual_sum += point_rms * point_rms * static_cast<double>(views[id].size());
-    n_views += views[id].size();
-  }
-  const double dof = 2.0 * static_cast<double>(n_views) - 3.0 * static_cast<double>(points.size()) - 6.0;
-  measured_noise_ = dof > 0 ? std::sqrt(residual_sum / dof) : 1.0;
+  const Fit linear = fit();
+  const double dof = 2.0 * static_cast<double>(linear.views) - 3.0 * static_cast<double>(points.size()) - 6.0;
+  measured_noise_ = dof > 0 ? std::sqrt(linear.view_sum / dof) : 1.0;
   const double noise_scale = std::max(p_.min_noise_scale, measured_noise_);
   const detail::Matrix6d cov = S.inverse();  // the rows are in units of their σ
   const double sigma_v =
@@ -311,19 +322,11 @@ inline bool DynamicInitializer::solve() {
   }
   gW0 *= p_.gravity / g_refined;
   refine(true);
-  double sum = 0;
-  std::size_t behind = 0;
-  for (const std::uint64_t id : points) {
-    double rms;
-    bool in_front;
-    bearingErrors(id, rms, in_front);
-    sum += rms * rms;
-    behind += !in_front;
-  }
-  const double rms = std::sqrt(sum / static_cast<double>(points.size()));
-  if (rms > p_.max_rms_sigmas || behind * 10 > points.size()) {
+  const Fit refined = fit();
+  const double rms = std::sqrt(refined.point_sum / static_cast<double>(points.size()));
+  if (rms > p_.max_rms_sigmas || refined.behind * 10 > points.size()) {
     reason_ = detail::format("waiting: the solution does not explain the tracks (RMS %.2f sigma, %.0f points behind the camera)", rms,
-                     static_cast<double>(behind));
+                     static_cast<double>(refined.behind));
     return false;
   }
 
