@@ -32,7 +32,7 @@ TEST_CASE("decimal seconds parse exactly to nanoseconds", "[parse]") {
 
 TEST_CASE("non-numbers are rejected", "[parse]") {
   Timestamp t = 0;
-  // The last five do not fit in 64-bit ns; the fuzzer found the ten-digit ones.
+  // The last six do not fit in 64-bit ns (fuzz_parse found a line like "9223372037.").
   for (const char* bad : {"", "abc", ".", "-", "nan", "1e300", "-2e10", "9223372037.", "9223372036.854775808",
                           "0009999999999", "99999999999"}) {
     INFO(bad);
