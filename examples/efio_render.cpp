@@ -11,9 +11,8 @@
 #include <optional>
 #include <string>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include "efio/events/event_frame.hpp"
+#include "efio/plugins/image/image_file.hpp"
 #include "efio/io/calibration.hpp"
 #include "efio/io/trajectory.hpp"
 #include "efio/plugins/ecd/line_parsers.hpp"
@@ -95,6 +94,8 @@ int main(int argc, char** argv) {
       throw efio::ConfigError("efio_render: --events, --calib and --out are required (see --help)");
     if (from.has_value() != to.has_value()) throw efio::ConfigError("efio_render: --from and --to go together");
     if (!(depth > 0.0)) throw efio::ConfigError("efio_render: --depth must be positive");
+    if (std::filesystem::path(out_path).extension() != ".png")
+      throw efio::ConfigError("efio_render: --out must name a .png file (the frame is written as PNG)");
 
     const auto rig = efio::io::readRig(calib_path);
     const auto& cam = rig.cameras.front().camera;
@@ -137,7 +138,7 @@ int main(int argc, char** argv) {
                         depth_source.inverseDepth(), plain);
     cv::Mat image;
     efio::events::toImage8(frame, image, static_cast<float>(white), adaptive);
-    if (!cv::imwrite(out_path, image)) throw efio::FileError(out_path, "cannot write image");
+    efio::image::writePng(out_path, image);
     std::printf("events %zu (%.6f s to %.6f s), %s path, sharpness %.4f (without compensation %.4f, ratio %.2f)\n",
                 events.size(), efio::nsToSeconds(events.front().t), efio::nsToSeconds(events.back().t),
                 exact ? "exact" : "fast", efio::events::sharpness(frame), efio::events::sharpness(plain),

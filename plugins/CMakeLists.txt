@@ -15,6 +15,7 @@ function(efio_add_plugin name)
   set_property(GLOBAL APPEND PROPERTY EFIO_PLUGINS ${target})
 endfunction()
 
+add_subdirectory(image)
 add_subdirectory(ecd)
 add_subdirectory(sim)
 add_subdirectory(rosmsg)

@@ -7,7 +7,7 @@ preset=${1:-release}
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 
 packages=(build-essential cmake ninja-build pkg-config python3
-          libeigen3-dev libceres-dev libopencv-dev libyaml-cpp-dev
+          libeigen3-dev libceres-dev libopencv-dev libyaml-cpp-dev libpng-dev libjpeg-dev
           catch2 libbenchmark-dev libusb-1.0-0-dev librosbag-storage-dev
           libflatbuffers-dev flatbuffers-compiler liblz4-dev libzstd-dev libsqlite3-dev
           libhdf5-dev hdf5-filter-plugin hdf5-filter-plugin-blosc-serial ccache)

@@ -32,8 +32,10 @@ catch_discover_tests(efio_unit_tests PROPERTIES LABELS unit)
 
 # Plugin tests: each plugin against fixtures the tests write themselves.
 add_executable(efio_plugin_tests plugins/test_ecd.cpp plugins/test_sim.cpp plugins/test_event_frames.cpp
-  plugins/test_frontend.cpp plugins/test_sliding_window.cpp plugins/test_aedat.cpp plugins/test_davis.cpp plugins/test_prophesee.cpp)
-target_link_libraries(efio_plugin_tests PRIVATE efio::ecd efio::sim efio::aedat efio::davis efio::prophesee efio_catch_main lz4 zstd)
+  plugins/test_frontend.cpp plugins/test_sliding_window.cpp plugins/test_aedat.cpp plugins/test_davis.cpp plugins/test_prophesee.cpp
+  plugins/test_image.cpp)
+target_link_libraries(efio_plugin_tests PRIVATE efio::ecd efio::image efio::sim efio::aedat efio::davis efio::prophesee efio_catch_main
+  lz4 zstd JPEG::JPEG)  # JPEG: to write the files the image tests read
 target_include_directories(efio_plugin_tests PRIVATE ${EFIO_AEDAT_GENERATED_DIR})  # to write AEDAT 4.0 files
 target_compile_definitions(efio_plugin_tests PRIVATE EFIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 efio_target_warnings(efio_plugin_tests)

@@ -6,10 +6,9 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "efio/core/error.hpp"
+#include "efio/plugins/image/image_file.hpp"
 
 namespace efio::examples {
 
@@ -111,7 +110,7 @@ class Plot {
   }
 
   static void write(const cv::Mat& img, const std::string& path) {
-    if (!cv::imwrite(path, img)) throw FileError(path, "cannot write image");
+    image::writePng(path, img);
   }
 
   std::string title_, xlabel_, ylabel_;

@@ -2,12 +2,11 @@
 
 #include <fstream>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include "efio/core/memory_source.hpp"
 #include "efio/plugins/ecd/ecd_source.hpp"
 #include "efio/plugins/ecd/ecd_writer.hpp"
 #include "efio/plugins/ecd/line_parsers.hpp"
+#include "efio/plugins/image/image_file.hpp"
 #include "../test_helpers.hpp"
 #include "fixtures.hpp"
 
@@ -129,12 +128,18 @@ TEST_CASE("bad ECD input gives a clear error naming file and line", "[ecd]") {
     writeText(imu, "1.0 0 0 9.81 0 0\n");
     CHECK_THROWS_WITH(EcdSource(dir), imu + ":1: expected 't ax ay az gx gy gz'");
   }
-  SECTION("an images.txt line whose PNG is missing or of the wrong size") {
+  SECTION("an images.txt line whose PNG is missing, not an image, truncated or of the wrong size") {
     const auto dir = writeSequence("ecd-images", original);
     const std::string images = (dir / "images.txt").string();
     fs::remove(dir / "images" / "frame_00000001.png");
     expectError(dir, images + ":2: cannot read image 'images/frame_00000001.png'");
-    cv::imwrite((dir / "images" / "frame_00000001.png").string(), cv::Mat(260, 346, CV_8UC1, cv::Scalar(0)));
+    writeText(dir / "images" / "frame_00000001.png", "P5 240 180 255\n");
+    expectError(dir, images + ":2: cannot read image 'images/frame_00000001.png': not a PNG or JPEG image");
+    efio::image::writePng(dir / "images" / "frame_00000001.png", cv::Mat(180, 240, CV_8UC1, cv::Scalar(7)));
+    fs::resize_file(dir / "images" / "frame_00000001.png", 60);  // the header and the start of the pixels
+    CHECK_THROWS_WITH(readAll(*std::make_unique<EcdSource>(dir)),
+                      Catch::StartsWith(images + ":2: cannot read image 'images/frame_00000001.png': corrupt or truncated PNG: "));
+    efio::image::writePng(dir / "images" / "frame_00000001.png", cv::Mat(260, 346, CV_8UC1, cv::Scalar(0)));
     expectError(dir, images + ":2: image 'images/frame_00000001.png' is 346x260, expected 240x180");
   }
   SECTION("tolerant mode drops and counts lines that go backwards") {

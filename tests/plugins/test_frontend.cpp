@@ -7,13 +7,13 @@
 #include <memory>
 #include <random>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/video/tracking.hpp>
 
 #include "efio/events/event_frame.hpp"
 #include "efio/events/window.hpp"
 #include "efio/features/draw.hpp"
 #include "efio/features/frontend.hpp"
+#include "efio/plugins/image/image_file.hpp"
 #include "efio/plugins/sim/simulator.hpp"
 #include "../test_helpers.hpp"
 #include "fixtures.hpp"
@@ -132,7 +132,7 @@ TEST_CASE("frontend on standard frames: sub-0.3 px tracks, long tracks, landmark
   CHECK(e.median_length >= 8);  // a third of a second at 24 Hz
   CHECK(e.persistent >= 20);
   CHECK(e.median_depth_error < 0.02);
-  if (const char* dir = std::getenv("EFIO_PICTURES")) cv::imwrite(std::string(dir) + "/tracks_frames.png", picture);
+  if (const char* dir = std::getenv("EFIO_PICTURES")) efio::image::writePng(std::string(dir) + "/tracks_frames.png", picture);
 }
 
 TEST_CASE("frontend on motion-compensated event frames: sub-0.7 px tracks", "[frontend][sim]") {
@@ -157,7 +157,7 @@ TEST_CASE("frontend on motion-compensated event frames: sub-0.7 px tracks", "[fr
                                 << e.persistent << " persistent");
   CHECK(e.median_error < 0.7);
   CHECK(e.median_length >= 3);  // event frames differ window to window: tracks are shorter
-  if (const char* dir = std::getenv("EFIO_PICTURES")) cv::imwrite(std::string(dir) + "/tracks_events.png", picture);
+  if (const char* dir = std::getenv("EFIO_PICTURES")) efio::image::writePng(std::string(dir) + "/tracks_events.png", picture);
 }
 
 TEST_CASE("the KLT on images prepared once gives OpenCV's own result on the plain images, bit for bit", "[frontend][sim]") {

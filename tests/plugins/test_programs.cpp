@@ -121,7 +121,8 @@ TEST_CASE("efio_render on real rotation excerpts: the IMU's angular velocity sha
 TEST_CASE("efio_render rejects bad arguments with one clear line", "[render]") {
   CHECK(render("--events x").output == "efio_render: --events, --calib and --out are required (see --help)\n");
   CHECK(render("--events x --calib y --out z --depth 0").output == "efio_render: --depth must be positive\n");
-  CHECK(render("--events /nonexistent/events.txt --calib /nonexistent/calib.txt --out z").output ==
+  CHECK(render("--events x --calib y --out z.jpg").output == "efio_render: --out must name a .png file (the frame is written as PNG)\n");
+  CHECK(render("--events /nonexistent/events.txt --calib /nonexistent/calib.txt --out z.png").output ==
         "/nonexistent/calib.txt: cannot open file\n");
 }
 

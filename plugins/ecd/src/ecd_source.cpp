@@ -1,11 +1,11 @@
 #include "efio/plugins/ecd/ecd_source.hpp"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "efio/io/trajectory.hpp"
 #include "efio/plugins/ecd/line_parsers.hpp"
 #include "efio/plugins/ecd/line_reader.hpp"
+#include "efio/plugins/image/image_file.hpp"
 
 namespace efio::ecd {
 namespace fs = std::filesystem;
@@ -135,11 +135,20 @@ struct EcdSource::Streams {
   std::size_t gt_next = 0;
   std::optional<Timestamp> batch_start;
 
+  // The image of the images.txt line last read; an error names that line.
+  cv::Mat readImage(const fs::path& file) const {
+    const std::string what = "cannot read image '" + frames->image_path + "'";
+    if (!fs::is_regular_file(file)) frames->fail(what);
+    try {
+      return image::read(file);
+    } catch (const image::ImageFileError& e) {
+      frames->fail(what + ": " + e.reason());
+    }
+  }
+
   Frame loadFrame(int width, int height) {
     const fs::path image = folder / frames->image_path;
-    cv::Mat m;
-    if (fs::is_regular_file(image)) m = cv::imread(image.string(), cv::IMREAD_UNCHANGED);
-    if (m.empty()) frames->fail("cannot read image '" + frames->image_path + "'");
+    cv::Mat m = readImage(image);
     if (m.channels() == 3) cv::cvtColor(m, m, cv::COLOR_BGR2GRAY);
     if (m.channels() == 4) cv::cvtColor(m, m, cv::COLOR_BGRA2GRAY);
     if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257.0);
@@ -183,10 +192,7 @@ EcdSource::EcdSource(const fs::path& folder, EcdOptions options)
     if (s.frames->peek()) {
       info_.has_frames = true;
       if (width == 0 || height == 0) {  // the sensor size from the first image
-        const fs::path image = folder / s.frames->image_path;
-        cv::Mat first;
-        if (fs::is_regular_file(image)) first = cv::imread(image.string(), cv::IMREAD_GRAYSCALE);
-        if (first.empty()) s.frames->fail("cannot read image '" + s.frames->image_path + "'");
+        const cv::Mat first = s.readImage(folder / s.frames->image_path);
         width = first.cols;
         height = first.rows;
       }

@@ -3,10 +3,10 @@
 #include <charconv>
 #include <cstring>
 
-#include <opencv2/imgcodecs.hpp>
 
 #include "efio/core/error.hpp"
 #include "efio/io/parse.hpp"
+#include "efio/plugins/image/image_file.hpp"
 
 namespace efio::ecd {
 namespace fs = std::filesystem;
@@ -100,7 +100,7 @@ void EcdWriter::write(const Batch& batch) {
   for (const Frame& f : batch.frames) {
     char name[64];
     std::snprintf(name, sizeof name, "images/frame_%08zu.png", frame_index_++);
-    if (!cv::imwrite((folder_ / name).string(), f.image)) throw FileError((folder_ / name).string(), "cannot write image");
+    image::writePng(folder_ / name, f.image);
     char* p = putSeconds(buf, f.t);
     *p++ = ' ';
     const std::size_t n = std::strlen(name);
