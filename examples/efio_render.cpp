@@ -12,11 +12,11 @@
 #include <string>
 
 #include "efio/events/event_frame.hpp"
-#include "efio/plugins/image/image_file.hpp"
 #include "efio/io/calibration.hpp"
 #include "efio/io/trajectory.hpp"
 #include "efio/plugins/ecd/line_parsers.hpp"
 #include "efio/plugins/ecd/line_reader.hpp"
+#include "efio/plugins/image/image_file.hpp"
 
 namespace {
 

@@ -87,6 +87,54 @@ TEST_CASE("event line parser: every kind of malformed line", "[ecd]") {
   CHECK(parse("0.5 10 20 -1") == LineError::BadPolarity);
 }
 
+TEST_CASE("the in-buffer event parser takes only lines the line parser gives the same event for", "[ecd]") {
+  using efio::ecd::LineError;
+  using efio::ecd::parseEventInBuffer;
+  // Taken: each must give parseEventLine's event, using exactly its line and '\n'.
+  for (const std::string line : {"0.5 10 20 1", "13.595874999000001 239 179 0", "0 0 0 0", "1.5e-3 7 8 1", "007.250 012 00019 1",
+                                 "9223372036.854775807 1 2 0", "0.5 10 20 01"}) {
+    INFO(line);
+    efio::Event fast, slow;
+    REQUIRE(parseEventInBuffer(line + "\n0.6 1 1 1\n", 240, 180, fast) == line.size() + 1);
+    REQUIRE(efio::ecd::parseEventLine(line, 240, 180, slow) == LineError::None);
+    CHECK(fast == slow);
+  }
+  // Declined: the caller then reads the line whole (parseEventLine accepts some of these,
+  // reports the others).
+  for (const std::string text : {"0.5 10 20 1", "0.5 10 20 1\r\n", " 0.5 10 20 1\n", "0.5\t10 20 1\n", "0.5  10 20 1\n", "# 0.5 10 20 1\n",
+                                 "\n", "+0.5 10 20 1\n", "0.5 10 20 1 \n", "0.5 240 20 1\n", "0.5 10 180 1\n", "0.5 10 20 2\n",
+                                 "0.5 -1 20 1\n", "0.5 000010 20 1\n", "x 10 20 1\n", "0.5 10 20\n", "99999999999 1 2 1\n", ".5 1 2 1\n", ""}) {
+    INFO(text);
+    efio::Event e;
+    CHECK(parseEventInBuffer(text, 240, 180, e) == 0);
+  }
+}
+
+TEST_CASE("events.txt in every form the line parser accepts reads back in order, with the line of an error right", "[ecd]") {
+  const auto dir = efio::test::scratchDir("ecd-forms");
+  writeText(dir / "events.txt",
+            "# comment\n0.1 1 2 1\n\n0.2\t3 4 0\r\n  0.3 5 6 1\n0.4 7 8 01\n0.4 9 10 0\n0.5 11 12 1 \n0.6 13 14 1\n0.55 1 1 1\n");
+  EcdSource source(dir);
+  std::vector<efio::Event> got;
+  try {
+    readAll(source, [&](const Batch& b) { got.insert(got.end(), b.events.begin(), b.events.end()); });
+    FAIL("the time going backwards on line 10 was not reported");
+  } catch (const efio::FileError& e) {
+    CHECK(std::string(e.what()) == (dir / "events.txt").string() +
+                                       ":10: timestamp 0.550000000 s goes backwards from the previous line's 0.600000000 s");
+  }
+  efio::ecd::EcdOptions tolerant;
+  tolerant.tolerate_disorder = true;
+  EcdSource again(dir, tolerant);
+  const Batch all = readAll(again);
+  REQUIRE(all.events.size() == 7);
+  const int xs[] = {1, 3, 5, 7, 9, 11, 13};
+  for (std::size_t i = 0; i < all.events.size(); ++i) CHECK(all.events[i].x == xs[i]);
+  CHECK(all.events[3].polarity);  // "01"
+  CHECK(all.events[4].t == all.events[3].t);  // equal times are allowed for events
+  CHECK(again.dropped().events == 1);
+}
+
 TEST_CASE("bad ECD input gives a clear error naming file and line", "[ecd]") {
   const Batch original = smallSequence();
   auto expectError = [](const fs::path& dir, const std::string& message) {

@@ -1,5 +1,7 @@
 #include "efio/plugins/ecd/ecd_source.hpp"
 
+#include <type_traits>
+
 #include <opencv2/imgproc.hpp>
 
 #include "efio/io/trajectory.hpp"
@@ -55,6 +57,20 @@ class TextStream : public LineContext {
     }
     for (;;) {
       Item& slot = out.emplace_back();
+      if constexpr (std::is_same_v<Item, Event>) {
+        // The common line, parsed where it lies in the reader's buffer (no search for its
+        // end first); anything else, or a time out of order, goes the way of every line.
+        if (const std::size_t used = parseEventInBuffer(reader_.pending(), width, height, slot);
+            used > 0 && (!last_ || slot.t > *last_ || (allow_equal && slot.t == *last_))) {
+          reader_.skip(used);
+          last_ = slot.t;
+          if (slot.t < end) continue;
+          item_ = slot;
+          has_ = true;
+          out.pop_back();
+          return;
+        }
+      }
       if (!parseNext(slot)) {
         out.pop_back();
         return;
@@ -150,7 +166,6 @@ struct EcdSource::Streams {
     const fs::path image = folder / frames->image_path;
     cv::Mat m = readImage(image);
     if (m.channels() == 3) cv::cvtColor(m, m, cv::COLOR_BGR2GRAY);
-    if (m.channels() == 4) cv::cvtColor(m, m, cv::COLOR_BGRA2GRAY);
     if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257.0);
     if (m.type() != CV_8UC1) frames->fail("image '" + frames->image_path + "' is not an 8-bit grey or colour image");
     if (m.cols != width || m.rows != height)

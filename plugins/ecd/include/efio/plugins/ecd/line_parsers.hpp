@@ -74,6 +74,34 @@ inline LineError parseEventLine(std::string_view line, int width, int height, Ev
   return LineError::None;
 }
 
+/// The common event line `S.FFFFFFFFF X Y P\n` (single spaces, no sign, integers of at
+/// most 5 digits inside the sensor, polarity 0 or 1), parsed where it lies in a buffer,
+/// without first finding its end: returns the bytes it used, its '\n' included, or 0 when
+/// the buffer does not start with such a complete line (a comment, a blank, tabs, '\r',
+/// an error, the buffer's end). The caller then takes that line whole to parseEventLine,
+/// which accepts every line this one does and gives the same event: the time is read by
+/// the same function, and integers that short cannot differ.
+inline std::size_t parseEventInBuffer(std::string_view buffer, int width, int height, Event& e) {
+  const char* const first = buffer.data();
+  const char* const last = first + buffer.size();
+  if (first == last || static_cast<unsigned>(*first - '0') >= 10u) return 0;
+  const char* q = io::parseSeconds(first, last, e.t);
+  int v[3];
+  for (int i = 0; i < 3; ++i) {
+    if (!q || q == last || *q != ' ') return 0;
+    const char* start = ++q;
+    int x = 0;
+    while (q != last && q - start < 5 && static_cast<unsigned>(*q - '0') < 10u) x = x * 10 + (*q++ - '0');
+    if (q == start) return 0;
+    v[i] = x;
+  }
+  if (q == last || *q != '\n' || v[0] >= width || v[1] >= height || v[2] > 1) return 0;
+  e.x = static_cast<std::uint16_t>(v[0]);
+  e.y = static_cast<std::uint16_t>(v[1]);
+  e.polarity = v[2] == 1;
+  return static_cast<std::size_t>(q + 1 - first);
+}
+
 /// `t ax ay az gx gy gz` (seconds, m/s², rad/s).
 inline LineError parseImuLine(std::string_view line, ImuSample& s) {
   const char* p = io::skipBlanks(line.data(), line.data() + line.size());

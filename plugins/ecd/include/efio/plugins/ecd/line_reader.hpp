@@ -49,6 +49,14 @@ class LineReader {
     }
   }
 
+  /// The bytes read ahead and not yet returned, for a caller that parses lines where they
+  /// lie (parseEventInBuffer); skip() then marks the `bytes` of one whole line as read.
+  std::string_view pending() const { return {buffer_.data() + pos_, end_ - pos_}; }
+  void skip(std::size_t bytes) {
+    pos_ += bytes;
+    ++line_;
+  }
+
  private:
   struct Closer {
     void operator()(std::FILE* f) const { std::fclose(f); }
