@@ -2,6 +2,7 @@
 // the MVSEC, DSEC and M3ED layouts, compressed as those datasets ship them, and the MVSEC
 // writer read back exactly.
 #include <catch2/catch.hpp>
+#include <dlfcn.h>
 #include <hdf5.h>
 
 #include <cmath>
@@ -201,6 +202,12 @@ TEST_CASE("HDF5, DSEC layout: x, y, t [µs], p columns, t_offset, Blosc/Zstd as 
   const auto dir = efio::test::scratchDir("hdf5-dsec");
   // The Blosc filter is a plugin (Debian's hdf5-filter-plugin-blosc-serial, which the set-up installs).
   REQUIRE(H5Zfilter_avail(kBlosc) > 0);
+  // libblosc keeps a global context it never frees, and HDF5 unloads the plugin, and with
+  // it libblosc, at exit: LeakSanitizer then finds the context unreachable (CI's ASan
+  // stage). Held loaded, its globals keep it reachable, as they did while OpenCV's
+  // imgcodecs loaded libblosc too (through GDAL).
+  static void* const blosc = dlopen("libblosc.so.1", RTLD_NOW | RTLD_NODELETE);
+  REQUIRE(blosc != nullptr);
   const std::int64_t offset_us = 52'000'123;
   const std::size_t n = 3000;  // three Blosc chunks, the last one partial
   std::vector<std::uint16_t> x(n), y(n);
