@@ -276,7 +276,7 @@ void printTable(const std::vector<ModeReport>& reports) {
 
 // The real-time factors as a user times them: the whole process, and each mode with the
 // reading of its data and its outputs (the table's "x RT" is the estimator alone).
-void printTiming(const std::vector<ModeReport>& reports, double process_seconds) {
+void printTiming(const std::vector<ModeReport>& reports, double process_seconds, double startup_seconds) {
   double data = 0, estimator = 0, run = 0, outputs = 0;
   std::printf("\n%-5s %12s %12s %12s %12s %10s\n", "mode", "estimator", "reading", "outputs", "mode total", "mode x RT");
   for (const auto& r : reports) {
@@ -285,18 +285,19 @@ void printTiming(const std::vector<ModeReport>& reports, double process_seconds)
                 std::max(0.0, r.run_seconds - r.run.wall_seconds), r.outputs_seconds, total, r.run.data_seconds / std::max(1e-9, total));
     data += r.run.data_seconds, estimator += r.run.wall_seconds, run += r.run_seconds, outputs += r.outputs_seconds;
   }
-  std::printf("process: %.2f s for %.1f s of data in %zu mode(s), %.1fx real time per mode (estimator %.2f s, reading %.2f s, "
-              "outputs %.2f s, opening or simulating the data %.2f s)\n",
+  std::printf("process: %.2f s for %.1f s of data in %zu mode(s), %.1fx real time per mode (start-up %.2f s, estimator %.2f s, "
+              "reading %.2f s, outputs %.2f s, opening or simulating the data %.2f s)\n",
               process_seconds, reports.empty() ? 0.0 : data / static_cast<double>(reports.size()), reports.size(),
-              data / std::max(1e-9, process_seconds), estimator, std::max(0.0, run - estimator), outputs,
-              std::max(0.0, process_seconds - run - outputs));
+              data / std::max(1e-9, process_seconds), startup_seconds, estimator, std::max(0.0, run - estimator), outputs,
+              std::max(0.0, process_seconds - startup_seconds - run - outputs));
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  efio::examples::setUpProcess();
   const auto start = std::chrono::steady_clock::now();
+  const double startup = efio::examples::secondsSinceExec().value_or(0.0);  // loading the program, before main
+  efio::examples::setUpProcess();
   try {
     Options o;
     for (int i = 1; i < argc; ++i) {
@@ -426,7 +427,7 @@ int main(int argc, char** argv) {
     if (o.mode == "all" || o.mode == "ei") one.template operator()<estimator::EventsImu>();
     if (o.mode == "all" || o.mode == "fi") one.template operator()<estimator::FramesImu>();
     printTable(reports);
-    printTiming(reports, secondsSince(start));
+    printTiming(reports, startup + secondsSince(start), startup);
     std::printf("\noutputs in %s/<mode>/\n", o.out.c_str());
     return 0;
   } catch (const std::exception& e) {

@@ -9,8 +9,18 @@
 // heap makes them reuse it: on that folder efio_run's reading took 8-14 % less time and
 // its system time fell by a fifth, for 5 MB more peak memory (docs/performance.md). A
 // program that embeds efio can do the same.
+#include <fstream>
+#include <iterator>
+#include <optional>
+#include <sstream>
+#include <string>
+
 #if defined(__GLIBC__)
 #include <malloc.h>
+#endif
+#if defined(__linux__)
+#include <time.h>
+#include <unistd.h>
 #endif
 
 #include <opencv2/core/utility.hpp>
@@ -29,6 +39,32 @@ inline void keepFreedMemory() {
 /// the one thread a run asks for (efio_run single-threaded: wall 4.32 -> 3.75 s, user time
 /// 4.75 -> 3.47 s on a 15 s sequence). The programs that run several estimators at once
 /// (efio_suite's jobs) get their parallelism from their own threads.
+/// Seconds since the kernel started this process, so that a program's own timing holds
+/// what came before main too: loading its shared libraries (0.14 s with OpenCV's
+/// imgcodecs and its 140 libraries, 0.04 s without). Linux only (/proc/self/stat, to the
+/// kernel's clock tick, 10 ms); nullopt elsewhere or when it does not make sense.
+inline std::optional<double> secondsSinceExec() {
+#if defined(__linux__)
+  std::ifstream in("/proc/self/stat");
+  const std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto name_end = stat.rfind(')');  // the command's name may hold spaces and parentheses
+  if (name_end == std::string::npos) return std::nullopt;
+  std::istringstream fields(stat.substr(name_end + 1));
+  std::string skip;
+  for (int field = 3; field < 22; ++field) fields >> skip;  // state ... itrealvalue
+  unsigned long long start_ticks = 0;                       // field 22: starttime, in ticks since boot
+  timespec now{};
+  const long hz = sysconf(_SC_CLK_TCK);
+  if (!(fields >> start_ticks) || hz <= 0 || clock_gettime(CLOCK_BOOTTIME, &now) != 0) return std::nullopt;
+  const double since = static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec) -
+                       static_cast<double>(start_ticks) / static_cast<double>(hz);
+  if (!(since >= 0 && since < 60)) return std::nullopt;  // called long after the start: not what it is for
+  return since;
+#else
+  return std::nullopt;
+#endif
+}
+
 inline void setUpProcess() {
   keepFreedMemory();
   cv::setNumThreads(0);

@@ -73,14 +73,16 @@ TEST_CASE("efio_run on the built-in sequence writes every report file, consisten
   // The process's timing as a user times it: its parts add up to no more than the whole.
   const auto process = r.output.find("process: ");
   REQUIRE(process != std::string::npos);
-  double total = 0, data = 0, estimator = 0, reading = 0, outputs = 0, setup = 0;
+  double total = 0, data = 0, startup = -1, estimator = 0, reading = 0, outputs = 0, setup = 0;
   REQUIRE(std::sscanf(r.output.c_str() + process,
-                      "process: %lf s for %lf s of data in 1 mode(s), %*fx real time per mode (estimator %lf s, reading %lf s, "
-                      "outputs %lf s, opening or simulating the data %lf s)",
-                      &total, &data, &estimator, &reading, &outputs, &setup) == 6);
+                      "process: %lf s for %lf s of data in 1 mode(s), %*fx real time per mode (start-up %lf s, estimator %lf s, "
+                      "reading %lf s, outputs %lf s, opening or simulating the data %lf s)",
+                      &total, &data, &startup, &estimator, &reading, &outputs, &setup) == 7);
   CHECK(data > 4.0);
+  CHECK(startup >= 0);  // loading the program: before main, from /proc/self/stat
+  CHECK(startup < total);
   CHECK(estimator > 0);
-  CHECK(estimator + reading + outputs + setup <= total + 0.02);
+  CHECK(startup + estimator + reading + outputs + setup <= total + 0.02);
   const fs::path d = out / "fi";
   for (const char* f : {"trajectory.txt", "stamped_traj_estimate.txt", "stamped_groundtruth.txt", "eval_cfg.yaml", "metrics.json",
                         "timing.json", "trajectory_top.png", "position_error.png", "relative_error.png"})
