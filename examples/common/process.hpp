@@ -41,8 +41,9 @@ inline void keepFreedMemory() {
 /// (efio_suite's jobs) get their parallelism from their own threads.
 /// Seconds since the kernel started this process, so that a program's own timing holds
 /// what came before main too: loading its shared libraries (0.14 s with OpenCV's
-/// imgcodecs and the 79 libraries it brought, 0.04 s without). Linux only (/proc/self/stat, to the
-/// kernel's clock tick, 10 ms); nullopt elsewhere or when it does not make sense.
+/// imgcodecs and the 79 libraries it brought, 0.04 s without). Linux only
+/// (/proc/self/stat, to the kernel's clock tick, 10 ms); nullopt elsewhere or when it
+/// does not make sense.
 inline std::optional<double> secondsSinceExec() {
 #if defined(__linux__)
   std::ifstream in("/proc/self/stat");

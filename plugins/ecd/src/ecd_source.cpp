@@ -61,7 +61,7 @@ class TextStream : public LineContext {
         // The common line, parsed where it lies in the reader's buffer (no search for its
         // end first); anything else, or a time out of order, goes the way of every line.
         if (const std::size_t used = parseEventInBuffer(reader_.pending(), width, height, slot);
-            used > 0 && (!last_ || slot.t > *last_ || (allow_equal && slot.t == *last_))) {
+            used > 0 && inOrder(slot.t)) {
           reader_.skip(used);
           last_ = slot.t;
           if (slot.t < end) continue;
@@ -92,6 +92,9 @@ class TextStream : public LineContext {
   bool allow_equal = false;
 
  private:
+  // Whether an item at `t` may follow the last one.
+  bool inOrder(Timestamp t) const { return !last_ || t > *last_ || (allow_equal && t == *last_); }
+
   // Parses the next item in time order into `item`; false at the end of the file.
   bool parseNext(Item& item) {
     std::string_view line;
@@ -101,7 +104,7 @@ class TextStream : public LineContext {
       if (e == LineError::OutOfSensor)
         fail("event outside the " + std::to_string(width) + "x" + std::to_string(height) + " sensor: '" + std::string(line) + "'");
       if (e != LineError::None) fail(describe(e, layout_));
-      if (last_ && (item.t < *last_ || (!allow_equal && item.t == *last_))) {
+      if (!inOrder(item.t)) {
         if (tolerate_) {
           ++dropped_;
           continue;
@@ -153,11 +156,11 @@ struct EcdSource::Streams {
 
   // The image of the images.txt line last read; an error names that line.
   cv::Mat readImage(const fs::path& file) const {
-    const std::string what = "cannot read image '" + frames->image_path + "'";
-    if (!fs::is_regular_file(file)) frames->fail(what);
     try {
       return image::read(file);
     } catch (const image::ImageFileError& e) {
+      const std::string what = "cannot read image '" + frames->image_path + "'";
+      if (!fs::is_regular_file(file)) frames->fail(what);  // missing: nothing more to say
       frames->fail(what + ": " + e.reason());
     }
   }
