@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include <random>
+#include <tuple>
 
 #include <opencv2/video/tracking.hpp>
 
@@ -133,6 +134,39 @@ TEST_CASE("frontend on standard frames: sub-0.3 px tracks, long tracks, landmark
   CHECK(e.persistent >= 20);
   CHECK(e.median_depth_error < 0.02);
   if (const char* dir = std::getenv("EFIO_PICTURES")) efio::image::writePng(std::string(dir) + "/tracks_frames.png", picture);
+}
+
+TEST_CASE("with the rotation alone known (before an initialisation) the frontend follows the tracks and triangulates none", "[frontend][sim]") {
+  // The estimator's poses before its first state: the body's true rotation and no
+  // translation, so the camera centres differ by the rotated lever arm alone. Any point
+  // triangulated from them is made up, and a later frame drops its track as off its
+  // landmark; an initialisation in motion needs exactly those tracks.
+  const Sequence& s = sequence();
+  const efio::SE3 T_B_C = efio::sim::SimParams{}.rig.camera(efio::camera::kStandardCamera).T_B_C;
+  efio::features::FrontendParams p;
+  p.triangulation.max_angular_error = 0.01;  // as loose as the estimator's
+  p.triangulation.min_conditioning = 5e-5;
+  const auto run = [&](efio::features::PoseKnowledge knowledge) {
+    Frontend<FastGridDetector, PyramidalKlt> frontend(s.sim->renderer().camera(), {}, {}, p);
+    std::size_t triangulated = 0, dropped = 0, observations = 0;
+    for (std::size_t k = 0; k < s.frames.size(); ++k) {
+      const efio::SE3 T_W_B = s.sim->cameraPose(s.frames[k].t) * T_B_C.inverse();
+      const efio::SE3 provisional = efio::SE3(T_W_B.so3(), Eigen::Vector3d::Zero()) * T_B_C;
+      const auto& stats = frontend.process(k, s.frames[k].image, provisional, {}, knowledge);
+      triangulated += stats.triangulated;
+      dropped += stats.dropped;
+      observations += stats.tracked;
+    }
+    return std::tuple{triangulated, dropped, observations};
+  };
+  const auto [triangulated, dropped, observations] = run(efio::features::PoseKnowledge::RotationOnly);
+  const auto [made_up, dropped_full, observations_full] = run(efio::features::PoseKnowledge::Full);
+  INFO("rotation only: " << triangulated << " triangulated, " << dropped << " dropped, " << observations << " observations; as if full: "
+                         << made_up << " triangulated, " << dropped_full << " dropped, " << observations_full << " observations");
+  CHECK(triangulated == 0);
+  CHECK(dropped == 0);
+  CHECK(made_up > 0);  // what it avoids: points from rays that share (nearly) one centre
+  CHECK(observations >= observations_full);
 }
 
 TEST_CASE("frontend on motion-compensated event frames: sub-0.7 px tracks", "[frontend][sim]") {

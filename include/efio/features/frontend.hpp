@@ -54,6 +54,14 @@ struct FrontendParams {
   geometry::RansacParams ransac;
 };
 
+/// What a frame's pose knows. Before an initialisation it is the gyroscope's rotation with
+/// no translation: rays from it triangulate nothing real, only points that the next frame
+/// finds off their landmark (and drops their tracks, which the initialisation needs).
+enum class PoseKnowledge {
+  Full,          ///< an estimate of the whole pose: tracks are triangulated once the parallax allows
+  RotationOnly,  ///< the rotation alone: tracks are followed, none is triangulated
+};
+
 struct FrontendStats {
   std::size_t tracked = 0, lost = 0, rejected = 0, detected = 0, triangulated = 0, dropped = 0;
   std::size_t masked = 0;  ///< tracks that left the usable area
@@ -70,11 +78,12 @@ class Frontend {
   /// estimate available: IMU prediction, later the backend's). `usable` (CV_8U, non-zero
   /// where a patch may be, as usableArea() makes it; empty: everywhere) bounds where
   /// features are detected and tracked.
-  const FrontendStats& process(std::size_t frame, const cv::Mat& image, const SE3& T_W_C, const cv::Mat& usable = {}) {
+  const FrontendStats& process(std::size_t frame, const cv::Mat& image, const SE3& T_W_C, const cv::Mat& usable = {},
+                               PoseKnowledge pose = PoseKnowledge::Full) {
     stats_ = {};
     poses_[frame] = T_W_C;
     if (has_prev_ && !tracks_.empty()) trackFrom(frame, image, T_W_C, usable);
-    triangulateCandidates();
+    if (pose == PoseKnowledge::Full) triangulateCandidates();
     images_[frame] = image.clone();
     if (tracks_.size() < p_.min_tracked) detect(frame, image, usable);
     has_prev_ = true;
