@@ -25,7 +25,7 @@ bool same(const cv::Mat& a, const cv::Mat& b) {
   return a.type() == b.type() && a.size() == b.size() && cv::norm(a, b, cv::NORM_INF) == 0;
 }
 
-// A JPEG of `image` (8-bit grey or BGR) at quality 100, written with libjpeg itself.
+// A JPEG of `image` (8-bit grey, BGR, or 4 channels as CMYK) at quality 100, written with libjpeg itself.
 void writeJpeg(const fs::path& path, const cv::Mat& image) {
   std::FILE* f = std::fopen(path.c_str(), "wb");
   REQUIRE(f);
@@ -37,7 +37,7 @@ void writeJpeg(const fs::path& path, const cv::Mat& image) {
   c.image_width = static_cast<JDIMENSION>(image.cols);
   c.image_height = static_cast<JDIMENSION>(image.rows);
   c.input_components = image.channels();
-  c.in_color_space = image.channels() == 1 ? JCS_GRAYSCALE : JCS_RGB;
+  c.in_color_space = image.channels() == 1 ? JCS_GRAYSCALE : image.channels() == 4 ? JCS_CMYK : JCS_RGB;
   jpeg_set_defaults(&c);
   jpeg_set_quality(&c, 100, TRUE);
   jpeg_start_compress(&c, TRUE);
@@ -121,6 +121,11 @@ TEST_CASE("a missing, empty, foreign, truncated or corrupt image file is a clear
   writeJpeg(dir / "cut.jpg", grey);
   fs::resize_file(dir / "cut.jpg", fs::file_size(dir / "cut.jpg") / 2);
   CHECK_THROWS_WITH(read(dir / "cut.jpg"), path("cut.jpg") + ": corrupt or truncated JPEG: Premature end of JPEG file");
+  // Sound JPEGs that efio does not read: refused as such.
+  writeJpeg(dir / "cmyk.jpg", cv::Mat(8, 8, CV_8UC4, cv::Scalar(10, 20, 30, 40)));
+  CHECK_THROWS_WITH(read(dir / "cmyk.jpg"), path("cmyk.jpg") + ": unsupported JPEG: 4 colour components (CMYK?), expected 1 or 3");
+  writeJpeg(dir / "wide.jpg", cv::Mat(8, 32769, CV_8UC1, cv::Scalar(0)));
+  CHECK_THROWS_WITH(read(dir / "wide.jpg"), path("wide.jpg") + ": unsupported JPEG: 32769x8 px, more than 32768 on a side");
 
   CHECK_THROWS_WITH(writePng(dir / "float.png", cv::Mat(4, 4, CV_32FC1, cv::Scalar(0))),
                     path("float.png") + ": cannot write a CV_32FC1 image as PNG (8-bit grey, BGR or BGRA, or 16-bit grey)");

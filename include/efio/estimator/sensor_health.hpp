@@ -121,7 +121,7 @@ enum class Verdict {
   Healthy,
   Blind,  ///< no sensor constrains the estimate any more: the IMU alone, drifting
   Lost,   ///< the IMU and the tracks cannot be reconciled
-  Adrift,  ///< blind while the tracks go on: the estimate is too far off to use them
+  Adrift, ///< blind while the tracks go on: the estimate is too far off to use them
 };
 
 class SensorHealth {

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <jpeglib.h>  // after <cstdio>: it uses FILE without including it
@@ -112,19 +113,21 @@ cv::Mat readJpeg(const std::filesystem::path& path, std::FILE* file) {
   jpeg_create_decompress(&jpeg);
   jpeg_stdio_src(&jpeg, file);
   jpeg_read_header(&jpeg, TRUE);
+  // A sound file efio does not read is refused as such, not as a corrupt one.
+  const auto refuse = [&](const std::string& why) {
+    jpeg_destroy_decompress(&jpeg);
+    throw ImageFileError(path, "unsupported JPEG: " + why);
+  };
   if (jpeg.num_components == 1) {
     jpeg.out_color_space = JCS_GRAYSCALE;
   } else if (jpeg.num_components == 3) {
     jpeg.out_color_space = JCS_RGB;  // swapped to BGR below, as OpenCV gives it
   } else {
-    std::snprintf(error.failure.message, sizeof error.failure.message, "%d colour components (CMYK?), expected 1 or 3",
-                  jpeg.num_components);
-    std::longjmp(error.jump, 1);
+    refuse(std::to_string(jpeg.num_components) + " colour components (CMYK?), expected 1 or 3");
   }
-  if (jpeg.image_width > kMaxSide || jpeg.image_height > kMaxSide) {
-    std::snprintf(error.failure.message, sizeof error.failure.message, "%ux%u px is too large", jpeg.image_width, jpeg.image_height);
-    std::longjmp(error.jump, 1);
-  }
+  if (jpeg.image_width > kMaxSide || jpeg.image_height > kMaxSide)
+    refuse(std::to_string(jpeg.image_width) + "x" + std::to_string(jpeg.image_height) + " px, more than " + std::to_string(kMaxSide) +
+           " on a side");
   jpeg_start_decompress(&jpeg);
   image.create(static_cast<int>(jpeg.output_height), static_cast<int>(jpeg.output_width), CV_8UC(jpeg.output_components));
   while (jpeg.output_scanline < jpeg.output_height) {
