@@ -39,6 +39,11 @@ inline void keepFreedMemory() {
 /// the one thread a run asks for (efio_run single-threaded: wall 4.32 -> 3.75 s, user time
 /// 4.75 -> 3.47 s on a 15 s sequence). The programs that run several estimators at once
 /// (efio_suite's jobs) get their parallelism from their own threads.
+inline void setUpProcess() {
+  keepFreedMemory();
+  cv::setNumThreads(0);
+}
+
 /// Seconds since the kernel started this process, so that a program's own timing holds
 /// what came before main too: loading its shared libraries (0.14 s with OpenCV's
 /// imgcodecs and the 79 libraries it brought, 0.04 s without). Linux only
@@ -64,11 +69,6 @@ inline std::optional<double> secondsSinceExec() {
 #else
   return std::nullopt;
 #endif
-}
-
-inline void setUpProcess() {
-  keepFreedMemory();
-  cv::setNumThreads(0);
 }
 
 }  // namespace efio::examples

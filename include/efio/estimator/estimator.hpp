@@ -278,7 +278,6 @@ class Estimator {
     imu::NavState predicted;
     std::optional<imu::Preintegration> preintegration;
     bool reset = false;  // no IMU link to the previous frame: restart the window here
-    features::PoseKnowledge pose = features::PoseKnowledge::Full;  // RotationOnly before the first state
     double initial_gyro_bias_sigma = 0;  // rad/s, for a window started after an initialisation (0: the backend's)
     bool restarted = false;  // the first frame of a new gauge
     std::size_t gauge = 0;
@@ -465,7 +464,6 @@ class Estimator {
     w.index = b.index;
     w.t = b.t;
     w.predicted = *provisional_;
-    w.pose = features::PoseKnowledge::RotationOnly;
     state_ = provisional_;  // track() renders the event frame from the state
     track(b, w);  // the tracks only: no keyframe, hover test or backend before the first state
     state_.reset();
@@ -522,6 +520,8 @@ class Estimator {
   // The event frame and both frontends, at the predicted poses.
   void track(const Bundle& b, Work& w) {
     const SE3& T_W_B = w.predicted.T_W_B;
+    // Before the first state the poses are the gyroscope's rotation alone: no triangulation.
+    const auto pose = provisional_ ? features::PoseKnowledge::RotationOnly : features::PoseKnowledge::Full;
     health_.beginFrame();
     if constexpr (C::use_events) {
       const auto& cam = rig_.camera(camera::kEventCamera);
@@ -557,7 +557,7 @@ class Estimator {
         ++stats_.event_frames;
         w.times.event_frame = since(t0);
         t0 = Clock::now();
-        events_frontend_->process(w.index, event_image_, T_W_C, {}, w.pose);
+        events_frontend_->process(w.index, event_image_, T_W_C, {}, pose);
         health_.observeTracks(SensorHealth::kEvents, *events_frontend_, w.index, T_W_C, event_window_, b.t);
         w.times.events_frontend = since(t0);
       }
@@ -571,7 +571,7 @@ class Estimator {
         // Saturated and near-black parts hold no feature; a frame with hardly anything
         // else is not tracked (its tracks end).
         if (health_.assessFrame(b.frame->image, usable_)) {
-          frames_frontend_->process(w.index, b.frame->image, T_W_C, usable_, w.pose);
+          frames_frontend_->process(w.index, b.frame->image, T_W_C, usable_, pose);
           health_.observeTracks(SensorHealth::kFrames, *frames_frontend_, w.index, T_W_C);
         }
         w.times.frames_frontend = since(t0);
