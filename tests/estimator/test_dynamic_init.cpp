@@ -5,6 +5,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -28,18 +29,26 @@ struct Outcome {
   imu::NavState state, truth;
 };
 
+// Which camera sees the points (the rig's index: 0 events, 1 frames), and how many.
+struct Points {
+  std::size_t count = 150;
+  std::function<std::size_t(std::size_t)> camera = [](std::size_t) { return std::size_t{1}; };
+  double spread = 1.0;  // of the field of view they start in
+};
+
 // Feeds frames at 24 Hz and the IMU at 1 kHz from t0 for up to `seconds`.
-Outcome run(const Motion& m, double t0, double seconds, unsigned seed, double noise_rad = 0.001) {
+Outcome run(const Motion& m, double t0, double seconds, unsigned seed, double noise_rad = 0.001, const Points& pts = {}) {
   const SE3 T_B_C(SO3::exp(Eigen::Vector3d(0.01, -0.02, 0.015)), Eigen::Vector3d(0.02, -0.01, 0.005));
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1, 1);
   std::normal_distribution<double> n(0, noise_rad);
   // Points in front of the first camera, 1-4 m away.
-  const SE3 T_W_C0 = m.at(t0).T_W_B * T_B_C;
+  const std::array<SE3, 2> T_B_Cs = {SE3(), T_B_C};
   std::vector<Eigen::Vector3d> points;
-  for (int i = 0; i < 150; ++i) {
+  for (std::size_t i = 0; i < pts.count; ++i) {
     const double z = 1.0 + 1.5 * (u(rng) + 1);
-    points.push_back(T_W_C0 * Eigen::Vector3d(0.8 * z * u(rng), 0.6 * z * u(rng), z));
+    const SE3 T_W_C0 = m.at(t0).T_W_B * T_B_Cs.at(pts.camera(i));
+    points.push_back(T_W_C0 * Eigen::Vector3d(pts.spread * 0.8 * z * u(rng), pts.spread * 0.6 * z * u(rng), z));
   }
   const auto imuAt = [&](double t) {
     const sim::Kinematics k = m.at(t);
@@ -49,7 +58,7 @@ Outcome run(const Motion& m, double t0, double seconds, unsigned seed, double no
     s.gyro = k.omega_B;
     return s;
   };
-  DynamicInitializer init(camera::ImuNoise{}, {SE3(), T_B_C});
+  DynamicInitializer init(camera::ImuNoise{}, T_B_Cs);
   Outcome out;
   const double frame_dt = 1.0 / 24;
   for (int f = 0; f * frame_dt <= seconds; ++f) {
@@ -57,12 +66,12 @@ Outcome run(const Motion& m, double t0, double seconds, unsigned seed, double no
     std::vector<ImuSample> imu;
     if (f > 0)
       for (int k = 0; k <= 42; ++k) imu.push_back(imuAt(t - frame_dt + k * frame_dt / 42));
-    const SE3 T_C_W = (m.at(t).T_W_B * T_B_C).inverse();
     std::vector<DynamicInitializer::Bearing> bearings;
     for (std::size_t i = 0; i < points.size(); ++i) {
-      const Eigen::Vector3d q = T_C_W * points[i];
+      const std::size_t c = pts.camera(i);
+      const Eigen::Vector3d q = (m.at(t).T_W_B * T_B_Cs.at(c)).inverse() * points[i];
       if (q.z() < 0.1 || std::abs(q.x() / q.z()) > 0.9 || std::abs(q.y() / q.z()) > 0.7) continue;  // in view
-      bearings.push_back({i, (q.normalized() + Eigen::Vector3d(n(rng), n(rng), n(rng))).normalized(), 1});
+      bearings.push_back({i, (q.normalized() + Eigen::Vector3d(n(rng), n(rng), n(rng))).normalized(), c});
     }
     out.status = init.addFrame(secondsToNs(t), imu, bearings);
     out.reason = init.reason();
@@ -118,6 +127,41 @@ TEST_CASE("dynamic initialisation measures the bearings' noise from its residual
     // above it: the residuals are the linear solution's, not the refined one's.
     CHECK(o.noise > 0.9 * noise / sigma);
     CHECK(o.noise < 1.3 * noise / sigma);
+  }
+}
+
+TEST_CASE("dynamic initialisation needs 20 event points or 8 frame points, or a mix", "[dynamic-init]") {
+  sim::TrajectoryParams tp;
+  tp.seed = 5;
+  const sim::Trajectory traj(SE3(), tp);
+  const Motion m{[&](double t) { return traj.at(secondsToNs(t)); }};
+  // Points near the middle of the view, so that all of them stay in it and gain parallax.
+  const auto outcome = [&](std::size_t events, std::size_t frames) {
+    Points pts;
+    pts.count = events + frames;
+    pts.camera = [events](std::size_t i) { return i < events ? std::size_t{0} : std::size_t{1}; };
+    pts.spread = 0.3;
+    return run(m, 5.0, 2.0, 5, 0.001, pts);
+  };
+  struct Case {
+    std::size_t events, frames;
+    bool initialises;
+    const char* reason;  // what it waits for
+  };
+  for (const Case& c : {Case{0, 10, true, ""}, Case{0, 6, false, "6 tracked points moved 1.7 deg or more, 8 are needed"},
+                        Case{24, 0, true, ""}, Case{16, 0, false, "16 tracked points moved 1.7 deg or more, 20 are needed"},
+                        Case{12, 4, true, ""},  // 12/20 + 4/8 = 1.1
+                        Case{10, 3, false, "13 tracked points moved 1.7 deg or more (10 event, 3 frame), 20 event or 8 frame points (or a mix) are needed"}}) {
+    const Outcome o = outcome(c.events, c.frames);
+    INFO(c.events << " event and " << c.frames << " frame points: " << o.reason);
+    if (c.initialises) {
+      REQUIRE(o.status == DynamicInitializer::Status::Initialized);
+      CHECK(tiltError(o) < 0.02);
+      CHECK(std::abs(o.state.v_W.norm() - o.truth.v_W.norm()) < 0.05);
+    } else {
+      CHECK(o.status == DynamicInitializer::Status::Waiting);
+      CHECK(o.reason == std::string("waiting for parallax: ") + c.reason);
+    }
   }
 }
 

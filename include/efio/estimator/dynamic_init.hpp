@@ -39,7 +39,11 @@ namespace efio::estimator {
 struct DynamicInitParams {
   double min_duration = 0.5;      ///< s of tracks before a first attempt
   double max_duration = 1.5;      ///< s; older frames are dropped
-  std::size_t min_points = 20;    ///< points with enough parallax
+  /// Points with enough parallax, per camera (the rig's index: events, frames); with both
+  /// cameras their shares add up (10 event points and 4 frame points are enough). The
+  /// frames' corners are 2.5x more precise (bearing_sigma), and sparse scenes give them
+  /// few: 5-11 at a time on the shapes scene, where the event frames have 30-50.
+  std::array<std::size_t, 2> min_points = {20, 8};
   std::size_t min_views = 4;      ///< frames a point is seen in
   double min_parallax = 0.03;     ///< rad, rotation removed, between a point's first and last bearing
   /// m/s², RMS of the specific force about its mean (rotation removed) over the window:

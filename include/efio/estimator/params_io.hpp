@@ -93,7 +93,8 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("init.event_span", &p.init.event_span, "s; before the first state, event frames are rendered from this last part of the window (0: all)");
   add("init.dynamic.min_duration", &p.init.dynamic.min_duration, "s of tracks before the first in-motion attempt");
   add("init.dynamic.max_duration", &p.init.dynamic.max_duration, "s of tracks kept for the in-motion initialisation");
-  add("init.dynamic.min_points", &p.init.dynamic.min_points, "points with parallax needed to initialise in motion");
+  add("init.dynamic.min_points_events", &p.init.dynamic.min_points[0], "event-frame points with parallax needed to initialise in motion");
+  add("init.dynamic.min_points_frames", &p.init.dynamic.min_points[1], "frame points with parallax needed (with both cameras, the shares add up)");
   add("init.dynamic.min_parallax", &p.init.dynamic.min_parallax, "rad between a point's first and last bearing, rotation removed");
   add("init.dynamic.min_excitation", &p.init.dynamic.min_excitation, "m/s^2, RMS of the specific force about its mean (rotation removed)");
   add("init.dynamic.max_gravity_error", &p.init.dynamic.max_gravity_error, "relative error of the solved |g| accepted");

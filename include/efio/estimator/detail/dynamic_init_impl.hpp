@@ -139,13 +139,14 @@ inline bool DynamicInitializer::solve() {
     Eigen::Vector3d b, o;
     detail::Matrix36d A;
     double inv_sigma;
+    std::size_t camera;
   };
   std::map<std::uint64_t, std::vector<View>> views;
   for (std::size_t k = 0; k < K; ++k)
     for (const auto& b : frames_[k].bearings) {
       const SE3& T_B_C = T_B_C_.at(b.camera);
       View v{k, d[k].R * (T_B_C.so3() * b.f.normalized()), d[k].p + d[k].R * T_B_C.translation(), A[k],
-             1.0 / p_.bearing_sigma.at(b.camera)};
+             1.0 / p_.bearing_sigma.at(b.camera), b.camera};
       if (b.lag != 0) {
         v.A.leftCols<3>() -= b.lag * Eigen::Matrix3d::Identity();
         v.A.rightCols<3>() -= b.lag * d[k].dt * Eigen::Matrix3d::Identity();
@@ -159,10 +160,29 @@ inline bool DynamicInitializer::solve() {
     const double parallax = std::acos(std::clamp(v.front().b.dot(v.back().b), -1.0, 1.0));
     if (parallax >= p_.min_parallax) points.push_back(id);
   }
-  if (points.size() < p_.min_points) {
-    reason_ = detail::format("waiting for parallax: %.0f tracked points moved %.1f deg or more, ", static_cast<double>(points.size()),
-                     p_.min_parallax * 180.0 / M_PI) +
-              std::to_string(p_.min_points) + " are needed";
+  // Enough points when their shares of min_points, per camera, add up to one.
+  const auto perCamera = [&](const std::vector<std::uint64_t>& ids) {
+    std::array<std::size_t, 2> n{};
+    for (const std::uint64_t id : ids) ++n.at(views[id].front().camera);
+    return n;
+  };
+  const auto enough = [&](const std::array<std::size_t, 2>& n) {
+    double share = 0;
+    for (std::size_t c = 0; c < n.size(); ++c)
+      if (n[c] > 0) share += static_cast<double>(n[c]) / static_cast<double>(std::max<std::size_t>(1, p_.min_points[c]));
+    return share >= 1.0;
+  };
+  if (const auto n = perCamera(points); !enough(n)) {
+    std::array<bool, 2> seen{};  // the cameras with any track
+    for (const auto& [id, v] : views) seen.at(v.front().camera) = true;
+    reason_ = detail::format("waiting for parallax: %.0f tracked points moved %.1f deg or more", static_cast<double>(points.size()),
+                             p_.min_parallax * 180.0 / M_PI);
+    if (seen[0] && seen[1])
+      reason_ += detail::format(" (%.0f event, %.0f frame), ", static_cast<double>(n[0]), static_cast<double>(n[1])) +
+                 std::to_string(p_.min_points[0]) + " event or " + std::to_string(p_.min_points[1]) +
+                 " frame points (or a mix) are needed";
+    else
+      reason_ += ", " + std::to_string(p_.min_points[seen[1] ? 1 : 0]) + " are needed";
     return false;
   }
   // Without acceleration (rotation removed, the specific force is constant) the scale is
@@ -257,7 +277,7 @@ inline bool DynamicInitializer::solve() {
       bearingErrors(id, rms, in_front);
       if (in_front && rms < 3 * p_.max_rms_sigmas) kept.push_back(id);
     }
-    if (kept.size() < p_.min_points) {
+    if (!enough(perCamera(kept))) {
       reason_ = detail::format("waiting: only %.0f of %.0f points agree with the IMU's motion", static_cast<double>(kept.size()),
                        static_cast<double>(points.size()));
       return false;
