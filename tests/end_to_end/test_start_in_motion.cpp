@@ -59,14 +59,18 @@ TEST_CASE("a start in motion initialises within a second and tracks", "[e2e][ini
   }
 }
 
-TEST_CASE("a start in motion in a scene of few events: its rotation-only event frames do not smear the tracks", "[e2e][init]") {
-  // moving-start-shapes at its second seed: 15 000-event windows of 25-50 ms. Rendered
-  // from the whole window before the first state, the unknown translation smeared the
-  // corners, and events + IMU waited 1.39 s for a solution that explained the tracks
-  // (1.08 % then); from the last init.event_span it starts after 0.51 s.
+TEST_CASE("a start in motion in a sparse scene: few events, and few corners for the frames", "[e2e][init]") {
   auto c = sim::suiteCase("moving-start-shapes", 12.0);
   c.params.seed += 1000;  // efio_suite --seeds 3's second
-  initialisesAndTracks<estimator::EventsImu>(simulate(c.params), c.start, 1.0);
+  const Recorded r = simulate(c.params);
+  // 15 000-event windows of 25-50 ms. Rendered from the whole window before the first
+  // state, the unknown translation smeared the corners, and events + IMU waited 1.39 s for
+  // a solution that explained the tracks (1.08 % then); from the last init.event_span it
+  // starts after 0.51 s.
+  initialisesAndTracks<estimator::EventsImu>(r, c.start, 1.0);
+  // The frames track 3-11 corners at a time: waiting for 20 points with parallax, as the
+  // events do, frames + IMU first posed after 3.10 s; 8 frame points suffice (0.93 s).
+  initialisesAndTracks<estimator::FramesImu>(r, c.start, 1.0);
 }
 
 TEST_CASE("a hover entered mid-flight waits for parallax instead of initialising", "[e2e][init]") {

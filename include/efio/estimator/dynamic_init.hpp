@@ -42,7 +42,7 @@ struct DynamicInitParams {
   /// Points with enough parallax, per camera (the rig's index: events, frames); with both
   /// cameras their shares add up (10 event points and 4 frame points are enough). The
   /// frames' corners are 2.5x more precise (bearing_sigma), and sparse scenes give them
-  /// few: 5-11 at a time on the shapes scene, where the event frames have 30-50.
+  /// few: 3-11 at a time on the shapes scene, where the event frames have 30-50.
   std::array<std::size_t, 2> min_points = {20, 8};
   std::size_t min_views = 4;      ///< frames a point is seen in
   double min_parallax = 0.03;     ///< rad, rotation removed, between a point's first and last bearing
