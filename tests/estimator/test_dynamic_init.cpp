@@ -151,7 +151,8 @@ TEST_CASE("dynamic initialisation needs 20 event points or 8 frame points, or a 
   for (const Case& c : {Case{0, 10, true, ""}, Case{0, 6, false, "6 tracked points moved 1.7 deg or more, 8 are needed"},
                         Case{24, 0, true, ""}, Case{16, 0, false, "16 tracked points moved 1.7 deg or more, 20 are needed"},
                         Case{12, 4, true, ""},  // 12/20 + 4/8 = 1.1
-                        Case{10, 3, false, "13 tracked points moved 1.7 deg or more (10 event, 3 frame), 20 event or 8 frame points (or a mix) are needed"}}) {
+                        Case{10, 3, false, "13 tracked points moved 1.7 deg or more (10 event, 3 frame), 20 event or 8 frame points (or a mix) are needed"},
+                        Case{0, 0, false, "0 tracked points moved 1.7 deg or more (0 event, 0 frame), 20 event or 8 frame points (or a mix) are needed"}}) {
     const Outcome o = outcome(c.events, c.frames);
     INFO(c.events << " event and " << c.frames << " frame points: " << o.reason);
     if (c.initialises) {

@@ -169,15 +169,17 @@ inline bool DynamicInitializer::solve() {
   const auto enough = [&](const std::array<std::size_t, 2>& n) {
     double share = 0;
     for (std::size_t c = 0; c < n.size(); ++c)
-      if (n[c] > 0) share += static_cast<double>(n[c]) / static_cast<double>(std::max<std::size_t>(1, p_.min_points[c]));
+      share += static_cast<double>(n[c]) / static_cast<double>(std::max<std::size_t>(1, p_.min_points[c]));
     return share >= 1.0;
   };
   if (const auto n = perCamera(points); !enough(n)) {
-    std::array<bool, 2> seen{};  // the cameras with any track
+    // One camera's count when only it tracks; both when both do, or neither (which of
+    // them the configuration has is not known here).
+    std::array<bool, 2> seen{};
     for (const auto& [id, v] : views) seen.at(v.front().camera) = true;
     reason_ = detail::format("waiting for parallax: %.0f tracked points moved %.1f deg or more", static_cast<double>(points.size()),
                              p_.min_parallax * 180.0 / M_PI);
-    if (seen[0] && seen[1])
+    if (seen[0] == seen[1])
       reason_ += detail::format(" (%.0f event, %.0f frame), ", static_cast<double>(n[0]), static_cast<double>(n[1])) +
                  std::to_string(p_.min_points[0]) + " event or " + std::to_string(p_.min_points[1]) +
                  " frame points (or a mix) are needed";
