@@ -417,6 +417,8 @@ int main(int argc, char** argv) {
         std::cerr << "efio_run: mode " << C::name << ": never initialised (" << stats.init_message << ")\n";
       else
         std::fprintf(stderr, "efio_run: mode %s: %s at t = %.3f s\n", C::name, stats.init_message.c_str(), nsToSeconds(*stats.initialized_at));
+      if (const auto n = reports.back().run.stats.brightness_steps)
+        std::cerr << "efio_run: mode " << C::name << ": " << n << " event window(s) of the light going out or on, not tracked\n";
       if (!reports.back().metrics && reports.back().run.ground_truth.empty())
         std::cerr << "efio_run: " << s->info().name << " has no ground truth: trajectory written, metrics omitted\n";
       const auto t0 = std::chrono::steady_clock::now();

@@ -86,6 +86,29 @@ TEST_CASE("the hold lets go when a hover ends in slow motion", "[e2e][hard]") {
   }
 }
 
+TEST_CASE("the lights going out and on: the events carry on, no restart", "[e2e][hard]") {
+  // Every pixel fires at once, all OFF (then all ON): windows of those events show noise,
+  // and tracking on them ended every event track: E+I restarted at each (`efio_run
+  // --sim-motion translation --sim-lights-off 5,3 --sim-seed 44`: 2 restarts, and E+F+I
+  // 24 % behind E+I's segments). They are not tracked now; the tracks go on after them.
+  sim::SuiteCase c = sim::suiteCase("lights-off-poster", 10.0);
+  c.params.trajectory.kind = sim::MotionKind::TranslationOnly;
+  c.params.seed = 44;
+  const Recorded r = simulate(c.params);
+  const auto ei = runOn<estimator::EventsImu>(r);
+  const auto efi = runOn<estimator::EventsFramesImu>(r);
+  const double e_ei = percent(ei), e_efi = percent(efi);
+  INFO("E+I " << e_ei << " %, " << ei.stats.brightness_steps << " steps, " << ei.stats.reinitializations
+              << " restarts; E+F+I " << e_efi << " %, " << efi.stats.brightness_steps << " steps");
+  CHECK(ei.stats.reinitializations == 0);
+  CHECK(ei.stats.brightness_steps >= 2);  // out and on
+  CHECK(ei.stats.brightness_steps <= 4);
+  CHECK(efi.stats.reinitializations == 0);
+  CHECK(e_ei < 0.5);
+  CHECK(e_efi < 0.5);
+  CHECK(e_efi < 1.2 * e_ei);
+}
+
 TEST_CASE("frames that go wrong are flagged or held, never a silent drift", "[e2e][hard]") {
   sim::SimParams p;
   p.trajectory.duration = 8.0;

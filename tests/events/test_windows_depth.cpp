@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <vector>
+
 #include "efio/events/depth.hpp"
 #include "efio/events/window.hpp"
 
@@ -42,6 +44,38 @@ TEST_CASE("event-rate gate flags no motion below 1e3 events/s over 20 ms", "[eve
   CHECK(gate.isStill(slow, efio::milliseconds(500)));
   CHECK_FALSE(gate.isStill(fast, efio::milliseconds(500)));
   CHECK(gate.isStill(fast, efio::milliseconds(1100)));  // 100 ms after the last event
+}
+
+namespace {
+// `n` events from t0 at `rate` (events/s), every `on_every`-th one ON (1: all ON, 0: none).
+std::vector<Event> burst(efio::Timestamp t0, double rate, std::size_t n, std::size_t on_every) {
+  std::vector<Event> v;
+  for (std::size_t i = 0; i < n; ++i)
+    v.push_back(Event{t0 + static_cast<efio::Timestamp>(1e9 * static_cast<double>(i) / rate), 1, 2, on_every > 0 && i % on_every == 0});
+  return v;
+}
+}  // namespace
+
+TEST_CASE("brightness steps: one polarity at three times the rate", "[events]") {
+  efio::events::BrightnessStepDetector d;
+  CHECK_FALSE(d.isStep(burst(0, 1e5, 1000, 2)));                 // the first window: the reference
+  CHECK(d.isStep(burst(efio::milliseconds(50), 2e6, 1000, 0)));  // all OFF at 20x: the lights go out
+  CHECK(d.isStep(burst(efio::milliseconds(60), 3e6, 1000, 1)));  // all ON: they come on (the reference stays 1e5)
+  CHECK_FALSE(d.isStep(burst(efio::milliseconds(70), 2.5e5, 1000, 0)));  // one polarity at 2.5x: not yet
+  // Each window that is not a step becomes the reference: 2.5e5, then 5e5.
+  CHECK_FALSE(d.isStep(burst(efio::milliseconds(80), 5e5, 1000, 0)));
+  CHECK(d.isStep(burst(efio::milliseconds(90), 2e6, 1000, 0)));  // 4x 5e5
+}
+
+TEST_CASE("brightness steps: a motion that starts suddenly is not one", "[events]") {
+  efio::events::BrightnessStepDetector d;
+  CHECK_FALSE(d.isStep(burst(0, 1e3, 100, 2)));                         // a hover
+  CHECK_FALSE(d.isStep(burst(efio::milliseconds(200), 1e6, 1000, 2)));  // 1000x the rate, both polarities
+  CHECK_FALSE(d.isStep(burst(efio::milliseconds(300), 1e7, 1000, 8)));  // 7 OFF in 8 (87.5 %): below 90 %
+  CHECK(d.isStep(burst(efio::milliseconds(400), 4e7, 1000, 11)));       // 10 OFF in 11 (90.9 %), 4x that one
+  d.reset();
+  CHECK_FALSE(d.isStep(burst(efio::milliseconds(500), 1e7, 1000, 0)));  // no reference after a reset
+  CHECK_FALSE(d.isStep(burst(0, 1e7, 1, 0)));                          // a single event tells nothing
 }
 
 TEST_CASE("depth sources: constant, median of landmarks, interpolated", "[events]") {

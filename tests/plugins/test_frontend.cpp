@@ -315,6 +315,16 @@ TEST_CASE("keyframes: on lost tracks or large parallax", "[frontend]") {
   CHECK_FALSE(k.isKeyframe(90, 100, 4.0, 100));  // a hover: never
 }
 
+TEST_CASE("keyframes: the frame before a loss of the tracks is kept", "[frontend]") {
+  const efio::features::KeyframeSelector k;  // below a third of the frame before's, from 20 on
+  CHECK(k.keepPrevious(160, 0));
+  CHECK(k.keepPrevious(160, 53));
+  CHECK_FALSE(k.keepPrevious(160, 54));
+  CHECK_FALSE(k.keepPrevious(160, 160));
+  CHECK(k.keepPrevious(20, 6));
+  CHECK_FALSE(k.keepPrevious(19, 0));  // too few to matter
+}
+
 TEST_CASE("the interpolated rotation warp matches the exact per-pixel map within 0.05 px", "[frontend]") {
   const efio::camera::Camera camera = efio::sim::SimParams{}.rig.camera(0).camera;  // the DAVIS 240C's lens
   efio::features::RotationWarp warp(camera);

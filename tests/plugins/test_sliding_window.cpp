@@ -6,6 +6,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <functional>
 #include <random>
 
@@ -25,6 +26,10 @@ struct Setup {
   bool estimate_latency = true;
   double latency_gain = efio::backend::SlidingWindowParams{}.latency_gain;
   double min_latency = efio::backend::SlidingWindowParams{}.min_latency;
+  /// No observation from this time on (the lights go out), s; with `keep_last_lit` the
+  /// frame before is kept as a keyframe, as the estimator does (KeyframeSelector::keepPrevious).
+  double dark_from = 1e9;
+  bool keep_last_lit = false;
 };
 
 struct Outcome {
@@ -32,6 +37,8 @@ struct Outcome {
   double worst_late = 0;                   ///< the window's, in the last 0.5 s
   std::size_t frames_in_window = 0;
   double latency = 0;  ///< the events' latency the window estimated at the end, s
+  double worst_dark = 0;   ///< the window's position error in the dark, m
+  bool last_lit_kept = false;  ///< the last frame with observations is in the window 4 frames later
 };
 
 // 3 s with 40 ms frames: the window against dead reckoning from the same start.
@@ -66,6 +73,7 @@ Outcome runWindow(const Setup& setup) {
   efio::imu::NavState dead_reckoning;  // IMU alone, from the same start
   Outcome out;
   std::optional<efio::imu::NavState> last;
+  std::optional<std::size_t> last_lit;  // the last frame with observations, once it is dark
   for (std::size_t k = 0;; ++k) {
     const efio::Timestamp t = efio::milliseconds(300) + static_cast<efio::Timestamp>(k) * period;
     if (t > efio::milliseconds(2900)) break;
@@ -89,12 +97,17 @@ Outcome runWindow(const Setup& setup) {
     }
     efio::backend::MotionHint hint;
     if (setup.hold) hint.hold = setup.hold(truth.T_W_B.translation());
+    const bool dark = t >= efio::secondsToNs(setup.dark_from);
+    if (dark && !last_lit && k > 0) {
+      last_lit = k - 1;
+      if (setup.keep_last_lit) window.keepAsKeyframe(*last_lit);
+    }
     window.addFrame(k, initial, pi, k % 4 == 0, hint);
     const efio::SE3 T_C_W = (truth.T_W_B * cam.T_B_C).inverse();
     const auto seen = [&](efio::Timestamp at, const Eigen::Vector3d& p_W) {
       return cam.camera.project((sim.trajectory().at(at).T_W_B * cam.T_B_C).inverse() * p_W);
     };
-    for (std::size_t j = 0; setup.landmarks && j < points.size(); ++j) {
+    for (std::size_t j = 0; setup.landmarks && !dark && j < points.size(); ++j) {
       const auto px = cam.camera.project(T_C_W * points[j]);
       if (!px || !cam.camera.isInside(*px, 4.0)) continue;
       if (setup.event_latency) {
@@ -116,6 +129,11 @@ Outcome runWindow(const Setup& setup) {
     const double error = (last->T_W_B.translation() - truth.T_W_B.translation()).norm();
     out.worst_window = std::max(out.worst_window, error);
     if (t >= efio::milliseconds(2400)) out.worst_late = std::max(out.worst_late, error);
+    if (dark) out.worst_dark = std::max(out.worst_dark, error);
+    if (last_lit && k == *last_lit + 4) {
+      const auto ids = window.frameIds();
+      out.last_lit_kept = std::find(ids.begin(), ids.end(), *last_lit) != ids.end();
+    }
     out.worst_imu = std::max(out.worst_imu, (dead_reckoning.T_W_B.translation() - truth.T_W_B.translation()).norm());
   }
   out.frames_in_window = window.frameIds().size();
@@ -202,4 +220,22 @@ TEST_CASE("the estimated latency stays within its bounds", "[backend][sim]") {
   p.min_latency = 0.02;
   CHECK_THROWS_WITH(efio::backend::CeresSlidingWindow(efio::sim::SimParams{}.rig, p),
                     "backend: min_latency must not exceed max_latency");
+}
+
+TEST_CASE("the last frame to see the scene before the lights go out stays as a keyframe", "[backend][sim]") {
+  // Observations end at 1.66 s, after frame 33 (not a keyframe: those are every 4th). As a
+  // non-keyframe it leaves the window three frames later with its observations; kept, it
+  // stays with them until it is the oldest of the M keyframes. (The worst error in the
+  // dark that follows is the same either way here, 4-5 cm after 1.2 s of IMU alone: over
+  // six onsets from 1.34 to 2.14 s, 4.9 cm kept against 4.7 cm dropped, on average.)
+  Setup s;
+  s.dark_from = 1.66;
+  const Outcome dropped = runWindow(s);
+  s.keep_last_lit = true;
+  const Outcome kept = runWindow(s);
+  INFO("worst error in the dark: last lit frame kept " << kept.worst_dark << " m, dropped " << dropped.worst_dark << " m");
+  CHECK(kept.last_lit_kept);
+  CHECK_FALSE(dropped.last_lit_kept);
+  CHECK(kept.worst_dark < 0.1);
+  CHECK(dropped.worst_dark < 0.1);
 }

@@ -117,6 +117,12 @@ class CeresSlidingWindow {
     slide();
   }
 
+  /// Makes a frame still among the last K a keyframe: when it leaves them, its pose and
+  /// its observations stay in the window (KeyframeSelector::keepPrevious says when).
+  void keepAsKeyframe(FrameId id) {
+    if (Frame* f = find(id); f && f->inertial) f->keyframe = true;
+  }
+
   /// An observation of a landmark in a frame of the window by sensor 0 (events) or 1
   /// (frames); `velocity`: the track's image velocity there (px/s, zero if unknown), along
   /// which the sensor's latency moves it. Observations of frames not in the window are ignored.

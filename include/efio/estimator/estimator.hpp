@@ -66,6 +66,9 @@ struct Params {
   events::EventFrameParams event_frame{};
   float event_frame_white = 4.0f;      ///< events per white pixel of the tracked image
   std::size_t min_window_events = 500;  ///< fewer events: no event frame
+  /// A window of the lights going out or on: no event frame then, and later windows start
+  /// after it (their tracks continue from before it).
+  events::BrightnessStepDetector::Params brightness_step{};
   features::FrontendParams frontend = estimatorFrontendDefaults();
   features::KeyframeSelector::Params keyframes{};
   InitParams init{};  ///< still and in-motion initialisation (Config::Initializer)
@@ -166,6 +169,7 @@ struct Output {
 
 struct Stats {
   std::size_t bundles = 0, outputs = 0, reinitializations = 0, event_frames = 0;
+  std::size_t brightness_steps = 0;  ///< event windows not rendered: the lights went out or on
   std::size_t lost = 0;  ///< frames judged lost (each also counts as a re-initialisation)
   std::optional<Timestamp> initialized_at;
   std::string init_message;  ///< why initialisation waits, or how it succeeded
@@ -183,6 +187,7 @@ class Estimator {
   Estimator(const camera::Rig& rig, ParamsType params = {})
       : rig_(rig), p_(params), init_(rig, params.init), window_(params.window), depth_(params.depth),
         renderer_(rig.camera(camera::kEventCamera).camera, params.event_frame), gate_(params.still_events),
+        step_(params.brightness_step),
         events_(kEventBufferCapacity), health_(params.health) {
     makeFrontends();
   }
@@ -282,6 +287,7 @@ class Estimator {
     bool restarted = false;  // the first frame of a new gauge
     std::size_t gauge = 0;
     bool keyframe = false;
+    std::optional<std::size_t> keep_previous;  // the frame before, to be kept as a keyframe
     backend::MotionHint motion;
     /// The persistent tracks for the backend, with their image velocity at each observation.
     struct Track {
@@ -393,6 +399,7 @@ class Estimator {
   void restartFrontends() {
     makeFrontends();
     keyframe_px_.clear();
+    previous_agreeing_.reset();
     recent_.clear();
     hold_position_.reset();
     released_.reset();
@@ -442,6 +449,7 @@ class Estimator {
     rebase(frames_frontend_.get(), camera::kStandardCamera);
     provisional_frames_.clear();
     keyframe_px_.clear();
+    previous_agreeing_.reset();
     recent_.clear();
     hold_position_.reset();
     released_.reset();
@@ -533,7 +541,14 @@ class Estimator {
         events = events.subspan(static_cast<std::size_t>(
             std::lower_bound(events.begin(), events.end(), from, [](const Event& e, Timestamp t) { return e.t < t; }) - events.begin()));
       }
-      if (events.size() >= p_.min_window_events) {
+      if (step_floor_)
+        events = events.subspan(static_cast<std::size_t>(
+            std::upper_bound(events.begin(), events.end(), *step_floor_, [](Timestamp t, const Event& e) { return t < e.t; }) -
+            events.begin()));
+      if (events.size() >= p_.min_window_events && step_.isStep(events)) {
+        step_floor_ = b.t;
+        ++stats_.brightness_steps;
+      } else if (events.size() >= p_.min_window_events) {
         // The body motion over the window, from the latest estimate before it.
         imu::NavState from = *state_;
         for (const auto& h : history_)
@@ -595,6 +610,12 @@ class Estimator {
     w.event_rate = event_rate_;
     hold(w);
     w.keyframe = selectKeyframe(mainFrontend()) || w.reset;
+    // The last frame to see the scene before the tracks are lost stays as a keyframe.
+    const std::size_t agreeing = health_.sensor(SensorHealth::kEvents).agreeing + health_.sensor(SensorHealth::kFrames).agreeing;
+    if (previous_agreeing_ && !w.reset &&
+        features::KeyframeSelector{p_.keyframes}.keepPrevious(previous_agreeing_->second, agreeing))
+      w.keep_previous = previous_agreeing_->first;
+    previous_agreeing_ = {w.index, agreeing};
     // The persistent tracks, with their history, for the backend.
     frame_times_.emplace_back(w.index, w.t);
     while (frame_times_.size() > kFrameTimes) frame_times_.pop_front();
@@ -722,6 +743,8 @@ class Estimator {
     }
     if constexpr (requires { backend_->setSigmaScale(0, 1.0); })
       for (int sensor = 0; sensor < 2; ++sensor) backend_->setSigmaScale(sensor, w.sigma_scale[static_cast<std::size_t>(sensor)]);
+    if constexpr (requires { backend_->keepAsKeyframe(w.index); })
+      if (w.keep_previous) backend_->keepAsKeyframe(*w.keep_previous);
     backend_->addFrame(w.index, w.predicted, std::move(w.preintegration), w.keyframe, w.motion);
     const auto observe = [&](const typename Work::Track& t, std::size_t i) {
       const features::Observation& o = t.history[i];
@@ -882,6 +905,8 @@ class Estimator {
   typename C::Depth depth_;
   events::EventFrameRenderer renderer_;
   events::EventRateGate gate_;
+  events::BrightnessStepDetector step_;
+  std::optional<Timestamp> step_floor_;  // the last brightness step's frame: windows start after it
   EventBuffer events_;
   std::deque<ImuSample> imu_;
   std::unique_ptr<Frontend> events_frontend_, frames_frontend_;
@@ -907,6 +932,7 @@ class Estimator {
   std::map<std::uint64_t, Eigen::Vector3d> landmarks_;  // the backend's, for the depth
   std::map<std::uint64_t, Eigen::Vector2f> keyframe_px_;
   std::size_t frames_since_keyframe_ = 0;
+  std::optional<std::pair<std::size_t, std::size_t>> previous_agreeing_;  // the frame before: index, agreeing tracks
   struct Recent {
     std::size_t index;
     SE3 T_W_B;  // predicted

@@ -78,6 +78,9 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("event_frame.bucket", &p.event_frame.bucket, "s, time span of one linearised warp");
   add("event_frame.white", &p.event_frame_white, "events per white pixel of the tracked image");
   add("event_frame.min_events", &p.min_window_events, "fewer events in the window: no event frame");
+  add("event_frame.step_polarity_share", &p.brightness_step.min_polarity_share,
+      "a brightness step: one polarity has this share of the window's events");
+  add("event_frame.step_rate_ratio", &p.brightness_step.min_rate_ratio, "and their rate is this many times the last window's");
   add("frontend.min_tracked", &p.frontend.min_tracked, "detect again below this many tracks");
   add("frontend.max_anchor_age", &p.frontend.max_anchor_age, "frames before a feature is re-anchored");
   add("frontend.max_reprojection", &p.frontend.max_reprojection, "px, persistent track vs its landmark");
@@ -88,6 +91,9 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("keyframes.min_median_parallax", &p.keyframes.min_median_parallax, "px, keyframe beyond this parallax");
   add("keyframes.slow_frames", &p.keyframes.slow_frames, "frames without a keyframe after which keyframes.slow_parallax suffices");
   add("keyframes.slow_parallax", &p.keyframes.slow_parallax, "px, keyframe beyond this parallax after keyframes.slow_frames frames");
+  add("keyframes.keep_before_loss", &p.keyframes.keep_before_loss,
+      "the frame before is kept as a keyframe when the agreeing tracks fall below this fraction of its");
+  add("keyframes.keep_min_agreeing", &p.keyframes.keep_min_agreeing, "agreeing tracks the frame before needs for that");
   add("init.window", &p.init.still.window, "s of still data for static initialisation");
   add("init.restart_window", &p.init.still_restart_window, "s of still data for a static re-initialisation");
   add("init.event_span", &p.init.event_span, "s; before the first state, event frames are rendered from this last part of the window (0: all)");

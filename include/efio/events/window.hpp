@@ -1,8 +1,10 @@
 #pragma once
 // Spatio-temporal windows of events (paper section III-A): which events of the buffer make
 // the event frame at t_k. Each window is a policy satisfying the EventWindow concept.
+#include <algorithm>
 #include <concepts>
 #include <cstddef>
+#include <limits>
 #include <span>
 
 #include "efio/core/event_buffer.hpp"
@@ -53,6 +55,44 @@ class FixedDurationWindow {
 
 static_assert(EventWindow<FixedCountWindow>);
 static_assert(EventWindow<FixedDurationWindow>);
+
+/// A global change of the light (the lights going out or on) makes every pixel fire within
+/// a few milliseconds, nearly all with one polarity: an event frame of those events shows
+/// noise, not the scene's edges, and tracking on it ends every track. A window is such a
+/// step when one polarity has `min_polarity_share` of its events and they come at
+/// `min_rate_ratio` times the rate of the last window that was not a step (efio_sim's ÷50:
+/// 17-30x; a fast motion before it brings that down). A motion that starts, however
+/// suddenly, gives both polarities (an edge's two sides); the rate keeps a sensor's own
+/// imbalance at a steady rate (a real pixel's leak events are ON) from counting.
+class BrightnessStepDetector {
+ public:
+  struct Params {
+    double min_polarity_share = 0.9;
+    double min_rate_ratio = 3;
+  };
+  BrightnessStepDetector() = default;
+  explicit BrightnessStepDetector(Params p) : p_(p) {}
+
+  /// Whether `window` (time-ordered) is a step; any other window becomes the reference.
+  bool isStep(std::span<const Event> window) {
+    if (window.size() < 2) return false;
+    std::size_t on = 0;
+    for (const Event& e : window) on += e.polarity;
+    const double n = static_cast<double>(window.size());
+    const double share = std::max(static_cast<double>(on), n - static_cast<double>(on)) / n;
+    const double span = nsToSeconds(window.back().t - window.front().t);
+    const double rate = span > 0 ? n / span : std::numeric_limits<double>::infinity();
+    const bool step = reference_rate_ > 0 && share >= p_.min_polarity_share && rate >= p_.min_rate_ratio * reference_rate_;
+    if (!step && span > 0) reference_rate_ = rate;
+    return step;
+  }
+  void reset() { reference_rate_ = 0; }
+  const Params& params() const { return p_; }
+
+ private:
+  Params p_;
+  double reference_rate_ = 0;  // events/s of the last window that was not a step
+};
 
 /// The paper's no-motion detector: the event rate over the last 20 ms; below 10³ events/s
 /// the sensor is taken as still (and the backend adds a zero-velocity prior).

@@ -299,7 +299,19 @@ struct KeyframeSelector {
     double min_median_parallax = 15.0;  ///< px
     std::size_t slow_frames = 24;
     double slow_parallax = 5.0;  ///< px
+    /// When the tracks that agree with the prediction (both sensors) fall below this
+    /// fraction of the frame before's, that frame is kept as a keyframe: it is the last
+    /// to have seen the scene (lights going out, an event burst), and as a non-keyframe
+    /// its observations would leave the window with it, the velocity then resting on the
+    /// IMU from an older keyframe.
+    double keep_before_loss = 1.0 / 3.0;
+    std::size_t keep_min_agreeing = 20;  ///< tracks the frame before needs for that
   };
+  /// Whether the frame before the current one is to be kept as a keyframe (above).
+  bool keepPrevious(std::size_t agreeing_before, std::size_t agreeing_now) const {
+    return agreeing_before >= params.keep_min_agreeing &&
+           static_cast<double>(agreeing_now) < params.keep_before_loss * static_cast<double>(agreeing_before);
+  }
   Params params;
 
   bool isKeyframe(std::size_t tracked_since_keyframe, std::size_t at_keyframe, double median_parallax_px,
