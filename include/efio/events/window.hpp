@@ -61,7 +61,7 @@ static_assert(EventWindow<FixedDurationWindow>);
 /// noise, not the scene's edges, and tracking on it ends every track. A window is such a
 /// step when one polarity has `min_polarity_share` of its events and they come at
 /// `min_rate_ratio` times the rate of the last window that was not a step (efio_sim's ÷50:
-/// 17-30x; a fast motion before it brings that down). A motion that starts, however
+/// 17-70x; a fast motion before it brings that down). A motion that starts, however
 /// suddenly, gives both polarities (an edge's two sides); the rate keeps a sensor's own
 /// imbalance at a steady rate (a real pixel's leak events are ON) from counting.
 class BrightnessStepDetector {
