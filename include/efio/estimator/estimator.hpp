@@ -536,19 +536,20 @@ class Estimator {
       const SE3 T_W_C = T_W_B * cam.T_B_C;
       auto t0 = Clock::now();
       auto events = window_.select(events_, b.t);
-      if (provisional_ && p_.init.event_span > 0) {  // before the first state, rotation only: less smear from the translation
-        const Timestamp from = b.t - p_.init.event_span;
+      // The window starts no earlier than the last part before the first state (rotation
+      // only: less smear from the translation), and after the last brightness step.
+      std::optional<Timestamp> from;
+      if (provisional_ && p_.init.event_span > 0) from = b.t - p_.init.event_span;
+      if (step_floor_) from = std::max(from.value_or(*step_floor_ + 1), *step_floor_ + 1);
+      if (from)
         events = events.subspan(static_cast<std::size_t>(
-            std::lower_bound(events.begin(), events.end(), from, [](const Event& e, Timestamp t) { return e.t < t; }) - events.begin()));
-      }
-      if (step_floor_)
-        events = events.subspan(static_cast<std::size_t>(
-            std::upper_bound(events.begin(), events.end(), *step_floor_, [](Timestamp t, const Event& e) { return t < e.t; }) -
-            events.begin()));
-      if (events.size() >= p_.min_window_events && step_.isStep(events)) {
+            std::lower_bound(events.begin(), events.end(), *from, [](const Event& e, Timestamp t) { return e.t < t; }) - events.begin()));
+      if (events.size() >= p_.min_window_events && step_.isStep(events)) {  // not rendered: no motion in it
         step_floor_ = b.t;
         ++stats_.brightness_steps;
-      } else if (events.size() >= p_.min_window_events) {
+        events = {};
+      }
+      if (events.size() >= p_.min_window_events) {
         // The body motion over the window, from the latest estimate before it.
         imu::NavState from = *state_;
         for (const auto& h : history_)
