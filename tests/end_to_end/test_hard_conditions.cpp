@@ -6,6 +6,8 @@
 #include "efio/estimator/run.hpp"
 #undef CHECK  // glog's CHECK, from Ceres
 
+#include <algorithm>
+
 #include <catch2/catch.hpp>
 
 #include "efio/core/memory_source.hpp"
@@ -84,6 +86,26 @@ TEST_CASE("the hold lets go when a hover ends in slow motion", "[e2e][hard]") {
     CHECK(before < 0.01);
     CHECK(after < k.bound);  // measured 1.9, 1.8 and 1.5 cm (docs/results.md)
   }
+}
+
+TEST_CASE("frames with few corners hold a hover with the IMU", "[e2e][hard]") {
+  // The shapes give the frames 4-9 corners; with the hover test needing 10 tracks, F+I
+  // never held there and drifted on the IMU alone (this seed: 71 cm after 7 s, 3 m after
+  // 12 s). Measured with 5: held on 100 of 145 frames, worst 5.5 cm (E+F+I: 1.4 cm).
+  sim::SimParams p;
+  p.scene = "shapes";
+  p.trajectory.kind = sim::MotionKind::Hover;
+  p.trajectory.duration = 7.0;
+  p.seed = 325;
+  const Recorded r = simulate(p);
+  const auto fi = runOn<estimator::FramesImu>(r);
+  REQUIRE(fi.estimate.size() > 100);
+  const auto errors = errorsFromStart(fi);
+  const double worst = *std::max_element(errors.begin(), errors.end());
+  const auto held = std::count_if(fi.outputs.begin(), fi.outputs.end(), [](const auto& o) { return o.hold; });
+  INFO("worst error " << worst << " m, held on " << held << " of " << fi.outputs.size() << " frames");
+  CHECK(held > static_cast<std::ptrdiff_t>(fi.outputs.size() / 2));
+  CHECK(worst < 0.1);
 }
 
 TEST_CASE("the lights going out and on: the events carry on, no restart", "[e2e][hard]") {

@@ -88,6 +88,10 @@ struct Params {
   /// are a slow turnaround, or a motion along the view, and a hold there pulls the
   /// estimate back (hover-move-boxes, 3 seeds: 2.8 -> 1.9 cm after the move).
   std::size_t hold_max_landmarks = 20;
+  /// The hover test needs this many tracks followed over its frames (fewer: it cannot
+  /// tell). Frames of a low-texture scene keep 4-9 corners (the shapes), and with 10
+  /// needed F+I never held there: 4 m off after 7 s of hover.
+  std::size_t hold_min_tracks = 5;
   SensorHealthParams health{};  ///< usable area, agreement, weights, the lost verdict
   double max_speed = 30.0;       ///< m/s; beyond it the estimate is reset
   /// An IMU gap longer than this (a dropout, or every stream pausing) ends the estimate;
@@ -670,7 +674,7 @@ class Estimator {
     if (recent_.size() > std::max(p_.hold_frames, p_.hold_release_frames) + 1) recent_.pop_front();
     const auto motionFrom = [&](const Recent& then) {
       if (then.frontend != &f) return 1e9;  // another sensor's tracks then
-      return medianMotion(f, then.index, w.index, T_W_C.so3().inverse() * (then.T_W_B * rig_.camera(mainCamera()).T_B_C).so3());
+      return medianMotion(f, then.index, w.index, p_.hold_min_tracks, T_W_C.so3().inverse() * (then.T_W_B * rig_.camera(mainCamera()).T_B_C).so3());
     };
     if (hold_position_) {  // holding: has it moved since the hold began (or recently)?
       const auto then = std::find_if(recent_.begin(), recent_.end(), [&](const Recent& r) {
@@ -696,7 +700,7 @@ class Estimator {
 
   // Median image motion of the tracks from frame `then` to `frame`, after removing the
   // predicted rotation between them (px): what translation moved the features.
-  static double medianMotion(const Frontend& f, std::size_t then, std::size_t frame, const SO3& R_frame_then) {
+  static double medianMotion(const Frontend& f, std::size_t then, std::size_t frame, std::size_t min_tracks, const SO3& R_frame_then) {
     const auto& cam = f.camera();
     std::vector<double> d;
     for (const auto& t : f.tracks()) {
@@ -706,7 +710,7 @@ class Estimator {
       const auto px = cam.project(R_frame_then * cam.backProject(before->px.template cast<double>()));
       if (px) d.push_back((*px - t.history.back().px.template cast<double>()).norm());
     }
-    if (d.size() < 10) return 1e9;  // too few to tell
+    if (d.size() < min_tracks) return 1e9;  // too few to tell
     return upperMedian(d);
   }
 

@@ -130,6 +130,7 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("health.max_adrift_frames", &p.health.max_adrift_frames,
       "blind frames in a row, each with a sensor tracking new_view_min_tracks, after which the estimate starts over");
   add("hold.max_landmarks", &p.hold_max_landmarks, "a hold begins only in a window with fewer landmarks");
+  add("hold.min_tracks", &p.hold_min_tracks, "tracks the hover test needs (fewer: no hold)");
   add("hold.frames", &p.hold_frames, "frames over which the hover test measures motion");
   add("hold.release_frames", &p.hold_release_frames, "frames (at most) over which a hold's motion is measured to end it (below the track history, 40)");
   add("health.new_view_min_tracks", &p.health.new_view_min_tracks, "tracks a sensor needs at the frame before to judge a new view");
