@@ -1,6 +1,7 @@
 // A slice of the hard-conditions suite (plugins/sim suite.hpp; `efio_suite` runs it all):
-// HDR as a saturated third of every frame, a hover that ends in slow motion, and frames
-// that go wrong (over-exposed, then from another scene). The frames must not make the
+// HDR as a saturated third of every frame, a hover that ends in slow motion, a hover seen
+// by frames with few corners, the lights going out and on, and frames that go wrong
+// (over-exposed, then from another scene). The frames must not make the
 // fusion worse than the events alone, the hold must let go, and a bad estimate must be
 // flagged, never reported as tracking while it drifts off.
 #include "efio/estimator/run.hpp"
@@ -91,7 +92,7 @@ TEST_CASE("the hold lets go when a hover ends in slow motion", "[e2e][hard]") {
 TEST_CASE("frames with few corners hold a hover with the IMU", "[e2e][hard]") {
   // The shapes give the frames 4-9 corners; with the hover test needing 10 tracks, F+I
   // never held there and drifted on the IMU alone (this seed: 71 cm after 7 s, 3 m after
-  // 12 s). Measured with 5: held on 100 of 145 frames, worst 5.5 cm (E+F+I: 1.4 cm).
+  // 12 s). Measured with 5: held on 100 of 144 frames, worst 5.5 cm (E+F+I: 1.4 cm).
   sim::SimParams p;
   p.scene = "shapes";
   p.trajectory.kind = sim::MotionKind::Hover;

@@ -90,7 +90,7 @@ struct Params {
   std::size_t hold_max_landmarks = 20;
   /// The hover test needs this many tracks followed over its frames (fewer: it cannot
   /// tell). Frames of a low-texture scene keep 4-9 corners (the shapes), and with 10
-  /// needed F+I never held there: 4 m off after 7 s of hover.
+  /// needed F+I never held there: 0.7 m off after 7 s of hover, 3 m after 12 s.
   std::size_t hold_min_tracks = 5;
   SensorHealthParams health{};  ///< usable area, agreement, weights, the lost verdict
   double max_speed = 30.0;       ///< m/s; beyond it the estimate is reset
