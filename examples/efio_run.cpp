@@ -13,6 +13,7 @@
 #include <iostream>
 #include <optional>
 #include <sstream>
+#include <thread>
 
 #include "common/process.hpp"
 #include "common/open_dataset.hpp"
@@ -51,8 +52,9 @@ const char* kUsage = R"(usage: efio_run [options]
                      a ROS bag's topics (default: the ECD names, else the bag's one topic of the type)
   --params FILE      YAML overrides of estimator parameters (see --print-params)
   --out DIR          output folder (default: efio_out)
-  --threads N        1: deterministic single thread (default); 2: backend on its own thread,
-                     and a recording read ahead on another
+  --threads N        1: everything on one thread; 2: the backend on its own thread, and a
+                     recording read ahead on another (default: the estimator on one thread,
+                     the same output as 1, and a recording read ahead when there are 2 cores)
   --start T          run on the data from T s after its first measurement (a start in motion)
   --duration D       and for D s only (default: to the end)
   --sim-duration S   length of the built-in sequence in seconds (default 10)
@@ -70,7 +72,7 @@ extern "C" void onSignal(int) { g_stop = true; }
 
 struct Options {
   std::string dataset, mode = "all", calib, imu, params, out = "efio_out", live, serial;
-  int threads = 1;
+  int threads = 0;  // 0: the default (above)
   double sim_duration = 10.0;
   std::optional<unsigned> sim_seed;
   double start = 0, duration = 0;  // the slice of the data run on (duration 0: to the end)
@@ -321,7 +323,9 @@ int main(int argc, char** argv) {
       else if (std::string* topic = examples::topicOption(a, o.dataset_options)) *topic = value();
       else if (a == "--params") o.params = value();
       else if (a == "--out") o.out = value();
-      else if (a == "--threads") o.threads = std::stoi(value());
+      else if (a == "--threads") {
+        o.threads = std::stoi(value());
+          }
       else if (a == "--sim-duration") o.sim_duration = std::stod(value());
       else if (a == "--start") o.start = std::stod(value());
       else if (a == "--sim-seed") o.sim_seed = static_cast<unsigned>(std::stoul(value()));
@@ -355,7 +359,6 @@ int main(int argc, char** argv) {
     }
     if (o.mode != "all" && o.mode != "efi" && o.mode != "ei" && o.mode != "fi")
       throw ConfigError("--mode must be efi, ei, fi or all, not '" + o.mode + "'");
-    if (o.threads < 1 || o.threads > 2) throw ConfigError("--threads must be 1 or 2");
     if (!o.params.empty()) {  // fail before any work on a bad parameter file
       estimator::Params<estimator::EventsFramesImu> p;
       estimator::applyParams(o.params, p);
@@ -392,9 +395,11 @@ int main(int argc, char** argv) {
     auto source = [&]() -> std::unique_ptr<Source> {
       if (recorded) return slice(std::make_unique<MemorySource>(recorded->info, recorded->all));
       auto s = slice(opened ? std::move(opened) : examples::openDataset(o.dataset, o.dataset_options));
-      // With two threads a recording is read on a third, ahead of the estimator (a live
-      // camera has its own reader).
-      if (o.threads > 1 && o.live.empty()) s = std::make_unique<PrefetchSource>(std::move(s));
+      // A recording is read on a thread of its own, ahead of the estimator, unless told to
+      // use one thread or the machine has one core: the same batches in the same order, so
+      // the same output. A live camera has its own reader.
+      const bool read_ahead = o.threads == 2 || (o.threads == 0 && std::thread::hardware_concurrency() >= 2);
+      if (read_ahead && o.live.empty()) s = std::make_unique<PrefetchSource>(std::move(s));
       const auto& info = s->info();
       for (std::size_t role : {camera::kEventCamera, camera::kStandardCamera}) {
         const auto& c = rig.camera(role).camera;

@@ -153,7 +153,7 @@ TEST_CASE("efio_run on an ECD folder without ground truth writes the trajectory 
   CHECK(!fs::exists(dir / "out" / "fi" / "metrics.json"));
 }
 
-TEST_CASE("efio_run gives the same trajectory from ROS 2 bags (SQLite and MCAP) and MVSEC HDF5 as from the ECD folder",
+TEST_CASE("efio_run gives the same trajectory from ROS 2 bags (SQLite and MCAP), MVSEC HDF5 and one thread as from the ECD folder",
           "[e2e][programs][rosbag2][hdf5]") {
   efio::sim::SimParams p;
   p.trajectory.duration = 6.0;
@@ -202,6 +202,13 @@ TEST_CASE("efio_run gives the same trajectory from ROS 2 bags (SQLite and MCAP) 
     CHECK(trajectory[k] == trajectory[0]);
     CHECK(error[k] == error[0]);
   }
+  // The runs above read ahead on a thread of their own (on 2 cores or more); on one thread
+  // the same trajectory.
+  const Run one = efioRun("--dataset " + (dir / "ecd").string() + " --calib " + (dir / "rig.yaml").string() +
+                          " --mode efi --threads 1 --out " + (dir / "out-one-thread").string());
+  INFO(one.output);
+  REQUIRE(one.status == 0);
+  CHECK(slurp(dir / "out-one-thread" / "efi" / "trajectory.txt") == trajectory[0]);
 }
 
 // The real recording is 0.13 s long: too short for the static initialisation (1 s) and
