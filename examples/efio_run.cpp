@@ -52,9 +52,9 @@ const char* kUsage = R"(usage: efio_run [options]
                      a ROS bag's topics (default: the ECD names, else the bag's one topic of the type)
   --params FILE      YAML overrides of estimator parameters (see --print-params)
   --out DIR          output folder (default: efio_out)
-  --threads N        1: everything on one thread; 2: the backend on its own thread, and a
-                     recording read ahead on another (default: the estimator on one thread,
-                     the same output as 1, and a recording read ahead when there are 2 cores)
+  --threads N        1: everything on one thread; 2: the backend on its own thread as well
+                     (outputs one frame later). Default, on 2 cores or more: a recording read
+                     ahead and the two frontends side by side, the same output as 1
   --start T          run on the data from T s after its first measurement (a start in motion)
   --duration D       and for D s only (default: to the end)
   --sim-duration S   length of the built-in sequence in seconds (default 10)
@@ -81,6 +81,10 @@ struct Options {
   double lights_off_start = -1, lights_off_duration = 0;
   bool sim_hdr = false;
 };
+
+// Whether the run spreads over two cores (see --threads): the recording read ahead, the
+// frontends side by side.
+bool usesTwoCores(const Options& o) { return o.threads == 2 || (o.threads == 0 && std::thread::hardware_concurrency() >= 2); }
 
 struct ModeReport {
   std::string mode;
@@ -135,6 +139,7 @@ ModeReport runMode(Source& source, const camera::Rig& rig, const Options& o, dou
   estimator::Params<C> p;
   if (!o.params.empty()) estimator::applyParams(o.params, p);
   p.backend_thread = o.threads > 1;
+  p.parallel_frontends = usesTwoCores(o);
   examples::Progress progress(std::string("mode ") + C::name, expected);
   estimator::RunOptions ro;
   ro.expected_duration = expected;
@@ -398,8 +403,7 @@ int main(int argc, char** argv) {
       // A recording is read on a thread of its own, ahead of the estimator, unless told to
       // use one thread or the machine has one core: the same batches in the same order, so
       // the same output. A live camera has its own reader.
-      const bool read_ahead = o.threads == 2 || (o.threads == 0 && std::thread::hardware_concurrency() >= 2);
-      if (read_ahead && o.live.empty()) s = std::make_unique<PrefetchSource>(std::move(s));
+      if (usesTwoCores(o) && o.live.empty()) s = std::make_unique<PrefetchSource>(std::move(s));
       const auto& info = s->info();
       for (std::size_t role : {camera::kEventCamera, camera::kStandardCamera}) {
         const auto& c = rig.camera(role).camera;

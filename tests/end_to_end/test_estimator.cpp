@@ -92,6 +92,19 @@ TEST_CASE("the single-threaded estimator is bit-identical run to run", "[e2e][es
   }
 }
 
+TEST_CASE("with the frontends side by side the estimate is the single thread's, bit for bit", "[e2e][estimator]") {
+  estimator::Params<estimator::EventsFramesImu> p;
+  p.parallel_frontends = true;
+  const auto a = runOn<estimator::EventsFramesImu>(sequence()), b = runOn<estimator::EventsFramesImu>(sequence(), p);
+  REQUIRE(a.estimate.size() > 80);
+  REQUIRE(a.estimate.size() == b.estimate.size());
+  for (std::size_t i = 0; i < a.estimate.size(); ++i) {
+    REQUIRE(a.estimate[i].t == b.estimate[i].t);
+    REQUIRE(a.estimate[i].pose.translation() == b.estimate[i].pose.translation());
+    REQUIRE(a.estimate[i].pose.quaternion().coeffs() == b.estimate[i].pose.quaternion().coeffs());
+  }
+}
+
 // The frontend then tracks frame k+1 before frame k is optimised (one frame of lag in its
 // poses and landmarks): measured 0.65 % against 0.43 % single-threaded.
 TEST_CASE("with the backend on its own thread every frame still gets an estimate within 1 percent", "[e2e][estimator]") {

@@ -103,6 +103,9 @@ struct Params {
   double max_gyro_bias = 0.5;    ///< rad/s
   double max_acc_bias = 2.0;     ///< m/s²
   bool backend_thread = false;
+  /// E+F+I: the frames' frontend runs on a thread of its own while the events' runs on the
+  /// caller's. They share nothing, so the output is the same as on one thread.
+  bool parallel_frontends = false;
   bool output_landmarks = false;  ///< copy the landmark cloud into every output
 };
 
@@ -535,6 +538,25 @@ class Estimator {
     // Before the first state the poses are the gyroscope's rotation alone: no triangulation.
     const auto pose = provisional_ ? features::PoseKnowledge::RotationOnly : features::PoseKnowledge::Full;
     health_.beginFrame();
+    // The frames' frontend, here or beside the events' (they share no state; each writes
+    // its own sensor's health and its own time).
+    const auto trackFrame = [&] {
+      if constexpr (C::use_frames) {
+        if (b.frame && !b.frame->image.empty()) {
+          const auto t0 = Clock::now();
+          const SE3 T_W_C = T_W_B * rig_.camera(camera::kStandardCamera).T_B_C;
+          // Saturated and near-black parts hold no feature; a frame with hardly anything
+          // else is not tracked (its tracks end).
+          if (health_.assessFrame(b.frame->image, usable_)) {
+            frames_frontend_->process(w.index, b.frame->image, T_W_C, usable_, pose);
+            health_.observeTracks(SensorHealth::kFrames, *frames_frontend_, w.index, T_W_C);
+          }
+          w.times.frames_frontend = since(t0);
+        }
+      }
+    };
+    std::future<void> frame_job;
+    if (C::use_events && C::use_frames && p_.parallel_frontends) frame_job = std::async(std::launch::async, trackFrame);
     if constexpr (C::use_events) {
       const auto& cam = rig_.camera(camera::kEventCamera);
       const SE3 T_W_C = T_W_B * cam.T_B_C;
@@ -584,19 +606,8 @@ class Estimator {
       event_rate_ = gate_.rate(events_, b.t);
       w.motion.still = event_rate_ < gate_.params().min_rate;
     }
-    if constexpr (C::use_frames) {
-      if (b.frame && !b.frame->image.empty()) {
-        const auto t0 = Clock::now();
-        const SE3 T_W_C = T_W_B * rig_.camera(camera::kStandardCamera).T_B_C;
-        // Saturated and near-black parts hold no feature; a frame with hardly anything
-        // else is not tracked (its tracks end).
-        if (health_.assessFrame(b.frame->image, usable_)) {
-          frames_frontend_->process(w.index, b.frame->image, T_W_C, usable_, pose);
-          health_.observeTracks(SensorHealth::kFrames, *frames_frontend_, w.index, T_W_C);
-        }
-        w.times.frames_frontend = since(t0);
-      }
-    }
+    if (frame_job.valid()) frame_job.get();
+    else trackFrame();
   }
 
   // After the frontends: the main sensor, the weights, the hover test, the keyframe, and

@@ -140,6 +140,7 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("max_speed", &p.max_speed, "m/s; a faster estimate is reset");
   add("max_imu_gap", &p.max_imu_gap, "s; a longer IMU gap stops the estimate, which restarts after it");
   add("backend_thread", &p.backend_thread, "run the backend on its own thread");
+  add("parallel_frontends", &p.parallel_frontends, "E+F+I: the frames' frontend on its own thread (the same output)");
   return t;
 }
 
