@@ -12,6 +12,7 @@ efio_add_benchmark(efio_bench_ecd_parser ecd_event_parser.cpp efio::ecd)
 efio_add_benchmark(efio_bench_simulator simulator.cpp efio::sim)
 efio_add_benchmark(efio_bench_motion_compensation motion_compensation.cpp efio::core)
 efio_add_benchmark(efio_bench_event_rate_scaling event_rate_scaling.cpp efio::core)
+efio_add_benchmark(efio_bench_frontend_stages frontend_stages.cpp efio::core)
 # Not a Google Benchmark: memory over a long looped run (docs/reliability.md).
 add_executable(efio_long_run long_run.cpp)
 target_link_libraries(efio_long_run PRIVATE efio::estimator efio::sim)

@@ -1,4 +1,4 @@
-# The header-only core's unit tests and the motion-compensation benchmark for aarch64
+# The header-only core's unit tests, the motion-compensation and frontend-stage benchmarks for aarch64
 # (scripts/aarch64.sh: cross-compiled, run under qemu-user). A project of its own: the rest
 # of efio needs Ceres and more of OpenCV than an arm64 cross set-up needs to install.
 cmake_minimum_required(VERSION 3.21)
@@ -44,3 +44,11 @@ catch_discover_tests(efio_core_tests)
 
 add_executable(efio_bench_motion_compensation ${root}/bench/motion_compensation.cpp)
 target_link_libraries(efio_bench_motion_compensation PRIVATE efio_core_arm benchmark::benchmark)
+
+# The frontend's stages need OpenCV's video (KLT) and features2d (FAST) too: their arm64
+# runtime libraries are enough (the headers are the host's, the same for every arch).
+find_library(EFIO_OPENCV_VIDEO NAMES opencv_video libopencv_video.so.406 REQUIRED)
+find_library(EFIO_OPENCV_FEATURES2D NAMES opencv_features2d libopencv_features2d.so.406 REQUIRED)
+add_executable(efio_bench_frontend_stages ${root}/bench/frontend_stages.cpp)
+target_link_libraries(efio_bench_frontend_stages PRIVATE efio_core_arm ${EFIO_OPENCV_VIDEO} ${EFIO_OPENCV_FEATURES2D} benchmark::benchmark)
+target_link_options(efio_bench_frontend_stages PRIVATE -Wl,-rpath-link,/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE})
