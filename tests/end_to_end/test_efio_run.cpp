@@ -264,6 +264,17 @@ TEST_CASE("efio_run stops with one clear line on bad input", "[e2e][programs]") 
     CHECK(r.status == 1);
     CHECK(r.output == "efio_run: --mode must be efi, ei, fi or all, not 'xyz'\n");
   }
+  for (const char* threads : {"0", "3"}) {
+    const Run r = efioRun(std::string("--threads ") + threads);
+    CHECK(r.status == 1);
+    CHECK(r.output == "efio_run: --threads must be 1 or 2\n");
+  }
+  for (const char* option : {"--threads two", "--start 5s", "--sim-duration x", "--sim-seed -1"}) {
+    const Run r = efioRun(option);
+    const std::string text(option), name = text.substr(0, text.find(' ')), value = text.substr(text.find(' ') + 1);
+    CHECK(r.status == 1);
+    CHECK(r.output == "efio_run: " + name + " takes a number, not '" + value + "'\n");
+  }
   for (const char* range : {"8", "8x,1000", "8,1000dps", "8,-1000", ",1000"}) {
     const Run r = efioRun(std::string("--imu-range ") + range);
     CHECK(r.status == 1);
