@@ -6,6 +6,7 @@
 #include <iostream>
 #include <string>
 
+#include "common/options.hpp"
 #include "efio/eval/metrics.hpp"
 #include "efio/io/trajectory.hpp"
 
@@ -26,9 +27,9 @@ int main(int argc, char** argv) {
         else if (v == "posyaw") p.alignment = efio::eval::Alignment::PosYaw;
         else if (v == "none") p.alignment = efio::eval::Alignment::None;
         else throw efio::ConfigError("--align must be se3, sim3, posyaw or none, not '" + v + "'");
-      } else if (a == "--from") p.align_from = std::stod(value());
-      else if (a == "--to") p.align_to = std::stod(value());
-      else if (a == "--new-gauge") p.new_gauges.push_back(efio::secondsToNs(std::stod(value())));
+      } else if (a == "--from") p.align_from = efio::examples::number<double>(a, value());
+      else if (a == "--to") p.align_to = efio::examples::number<double>(a, value());
+      else if (a == "--new-gauge") p.new_gauges.push_back(efio::secondsToNs(efio::examples::number<double>(a, value())));
       else if (gt.empty()) gt = a;
       else if (est.empty()) est = a;
       else throw efio::ConfigError("unexpected argument '" + a + "'");

@@ -9,6 +9,7 @@
 #include <iostream>
 #include <string>
 
+#include "common/options.hpp"
 #include "common/progress.hpp"
 #include "efio/core/error.hpp"
 #include "efio/plugins/davis/davis_source.hpp"
@@ -93,12 +94,12 @@ int main(int argc, char** argv) {
       else if (a == "--out") out = value();
       else if (a == "--calib") calib = value();
       else if (a == "--serial") o.serial = value();
-      else if (a == "--duration") duration = std::stod(value());
+      else if (a == "--duration") duration = examples::number<double>(a, value());
       else if (a == "--raw-out") o.raw_out = value();
-      else if (a == "--exposure") o.device.exposure_us = std::stod(value());
-      else if (a == "--frame-interval") o.device.frame_interval_us = std::stod(value());
+      else if (a == "--exposure") o.device.exposure_us = examples::number<double>(a, value());
+      else if (a == "--frame-interval") o.device.frame_interval_us = examples::number<double>(a, value());
       else if (a == "--no-auto-exposure") o.auto_exposure.enabled = false;
-      else if (a == "--ae-target") o.auto_exposure.target = std::stod(value());
+      else if (a == "--ae-target") o.auto_exposure.target = examples::number<double>(a, value());
       else if (a == "--help" || a == "-h") {
         std::cout << kUsage;
         return 0;

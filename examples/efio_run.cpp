@@ -4,7 +4,6 @@
 //            [--params FILE.yaml] [--out DIR] [--threads N] [--print-params]
 //   efio_run --live davis --calib FILE [--serial S] [--mode efi|ei|fi]   (Ctrl-C stops)
 #include <atomic>
-#include <charconv>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -18,6 +17,7 @@
 
 #include "common/process.hpp"
 #include "common/open_dataset.hpp"
+#include "common/options.hpp"
 #include "common/plot.hpp"
 #include "common/progress.hpp"
 #include "efio/core/memory_source.hpp"
@@ -82,15 +82,6 @@ struct Options {
   double lights_off_start = -1, lights_off_duration = 0;
   bool sim_hdr = false;
 };
-
-// A number option's value, all of it a number (else: "--start takes a number, not 'x'").
-template <class T>
-T number(const std::string& option, const std::string& text) {
-  T v{};
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (ec != std::errc() || end != text.data() + text.size()) throw ConfigError(option + " takes a number, not '" + text + "'");
-  return v;
-}
 
 // Whether the run spreads over two cores (see --threads): the recording read ahead, the
 // frontends side by side.
@@ -331,7 +322,7 @@ int main(int argc, char** argv) {
       else if (a == "--imu") o.imu = value();
       else if (a == "--imu-range") examples::parseImuRange(value(), o.dataset_options);
       else if (a == "--width" || a == "--height") {
-        const int n = number<int>(a, value());
+        const int n = examples::number<int>(a, value());
         if (n <= 0) throw ConfigError(a + " takes a positive number of pixels");
         (a == "--width" ? o.dataset_options.width : o.dataset_options.height) = n;
       }
@@ -339,13 +330,13 @@ int main(int argc, char** argv) {
       else if (a == "--params") o.params = value();
       else if (a == "--out") o.out = value();
       else if (a == "--threads") {
-        o.threads = number<int>(a, value());
+        o.threads = examples::number<int>(a, value());
         if (o.threads < 1 || o.threads > 2) throw ConfigError("--threads must be 1 or 2");
       }
-      else if (a == "--sim-duration") o.sim_duration = number<double>(a, value());
-      else if (a == "--start") o.start = number<double>(a, value());
-      else if (a == "--sim-seed") o.sim_seed = number<unsigned>(a, value());
-      else if (a == "--duration") o.duration = number<double>(a, value());
+      else if (a == "--sim-duration") o.sim_duration = examples::number<double>(a, value());
+      else if (a == "--start") o.start = examples::number<double>(a, value());
+      else if (a == "--sim-seed") o.sim_seed = examples::number<unsigned>(a, value());
+      else if (a == "--duration") o.duration = examples::number<double>(a, value());
       else if (a == "--sim-scene") o.sim_scene = value();
       else if (a == "--sim-motion") o.sim_motion = value();
       else if (a == "--sim-hdr") o.sim_hdr = true;
@@ -354,8 +345,8 @@ int main(int argc, char** argv) {
         const std::string v = value();
         const auto comma = v.find(',');
         if (comma == std::string::npos) throw ConfigError("--sim-lights-off takes START,DURATION in seconds");
-        o.lights_off_start = number<double>(a, v.substr(0, comma));
-        o.lights_off_duration = number<double>(a, v.substr(comma + 1));
+        o.lights_off_start = examples::number<double>(a, v.substr(0, comma));
+        o.lights_off_duration = examples::number<double>(a, v.substr(comma + 1));
       } else if (a == "--print-params") {
         estimator::Params<estimator::EventsFramesImu> p;
         estimator::printParams(std::cout, p);

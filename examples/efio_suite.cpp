@@ -15,6 +15,7 @@
 #include <sstream>
 #include <thread>
 
+#include "common/options.hpp"
 #include "common/process.hpp"
 #include "efio/core/memory_source.hpp"
 #include "efio/core/slice_source.hpp"
@@ -183,10 +184,10 @@ int main(int argc, char** argv) {
         if (i + 1 >= argc) throw ConfigError("efio_suite: " + a + " needs a value");
         return argv[++i];
       };
-      if (a == "--duration") duration = std::stod(value());
-      else if (a == "--seeds") seeds = static_cast<unsigned>(std::max(1, std::stoi(value())));
+      if (a == "--duration") duration = examples::number<double>(a, value());
+      else if (a == "--seeds") seeds = static_cast<unsigned>(std::max(1, examples::number<int>(a, value())));
       else if (a == "--only") only.push_back(value());
-      else if (a == "--jobs") jobs = static_cast<unsigned>(std::max(1, std::stoi(value())));
+      else if (a == "--jobs") jobs = static_cast<unsigned>(std::max(1, examples::number<int>(a, value())));
       else if (a == "--out") out = value();
       else if (a == "--params") params = value();
       else if (a == "--list") {
