@@ -13,6 +13,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "efio/camera/davis_ijrr17.hpp"
 #include "efio/estimator/frontend_defaults.hpp"
 #include "efio/features/detector.hpp"
 #include "efio/features/frontend.hpp"
@@ -30,13 +31,6 @@ constexpr int kFrames = 96;          // 4 s at 24 Hz
 constexpr double kFrameRate = 24.0;  // Hz
 constexpr double kPlaneZ = 2.0;      // m, the textured plane z = 2 in the world
 constexpr double kTexturePerMetre = 400.0;
-
-efio::camera::Camera davis() {
-  efio::camera::Distortion d;
-  d.type = efio::camera::DistortionType::RadTan;
-  d.k = {-0.38289915571515265, 0.18933636521343228, -0.0010024743349031492, -0.0005637766302076818, 0.0};
-  return {240, 180, 199.37143467278824, 199.7078674353677, 133.75438071590816, 113.99216995027632, d};
-}
 
 // A poster: grey rectangles and discs on a mid-grey ground, slightly blurred (3 x 2.25 m).
 cv::Mat poster() {
@@ -61,7 +55,7 @@ SE3 cameraPose(double t) {
 }
 
 struct Sequence {
-  efio::camera::Camera camera = davis();
+  efio::camera::Camera camera = efio::camera::davisIjrr17();
   std::vector<SE3> poses;
   std::vector<cv::Mat> frames, edges;  // a standard frame, and an event-frame-like image
 

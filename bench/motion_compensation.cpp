@@ -6,18 +6,12 @@
 
 #include <random>
 
+#include "efio/camera/davis_ijrr17.hpp"
 #include "efio/events/event_frame.hpp"
 
 namespace {
 
 constexpr double kEventRate = 1e6;  // events/s, so the window lasts N µs
-
-efio::camera::Camera davis() {
-  efio::camera::Distortion d;
-  d.type = efio::camera::DistortionType::RadTan;
-  d.k = {-0.38289915571515265, 0.18933636521343228, -0.0010024743349031492, -0.0005637766302076818, 0.0};
-  return {240, 180, 199.37143467278824, 199.7078674353677, 133.75438071590816, 113.99216995027632, d};
-}
 
 struct Fixture {
   efio::EventArray events;
@@ -59,7 +53,7 @@ void BM_StreamingBound(benchmark::State& state) {
 
 void BM_PlainAccumulation(benchmark::State& state) {
   const auto& f = fixture(static_cast<std::size_t>(state.range(0)));
-  efio::events::EventFrameRenderer renderer(davis());
+  efio::events::EventFrameRenderer renderer(efio::camera::davisIjrr17());
   cv::Mat frame;
   for (auto _ : state) {
     renderer.accumulate(f.events, frame);
@@ -71,7 +65,7 @@ void BM_PlainAccumulation(benchmark::State& state) {
 template <bool Exact>
 void BM_Compensated(benchmark::State& state) {
   const auto& f = fixture(static_cast<std::size_t>(state.range(0)));
-  efio::events::EventFrameRenderer renderer(davis());
+  efio::events::EventFrameRenderer renderer(efio::camera::davisIjrr17());
   const efio::events::ImuCameraMotion motion(f.body, f.T_B_C, f.t_ref);
   const efio::events::ConstantDepth depth({2.0});
   cv::Mat frame;
@@ -89,7 +83,7 @@ void BM_Compensated(benchmark::State& state) {
     const auto exact = renderer.warpedPositions(f.events, motion, depth.inverseDepth(), true);
     double sum = 0;
     std::size_t n = 0;
-    const efio::camera::Camera cam = davis();
+    const efio::camera::Camera cam = efio::camera::davisIjrr17();
     for (std::size_t i = 0; i < fast.size(); ++i)  // events that stay in the image
       if (fast[i].allFinite() && exact[i].allFinite() && cam.isInside(exact[i].cast<double>())) {
         sum += (fast[i] - exact[i]).norm();

@@ -2,22 +2,16 @@
 
 #include "efio/camera/bearing_table.hpp"
 #include "efio/camera/camera.hpp"
+#include "efio/camera/davis_ijrr17.hpp"
 #include "efio/camera/rig.hpp"
 #include "../test_helpers.hpp"
 
 using efio::camera::Camera;
+using efio::camera::davisIjrr17;
 using efio::camera::Distortion;
 using efio::camera::DistortionType;
 
 namespace {
-
-// The DAVIS 240C of the Event Camera Dataset (DAVIS-IJRR17.yaml).
-Camera davisIjrr17() {
-  Distortion d;
-  d.type = DistortionType::RadTan;
-  d.k = {-0.38289915571515265, 0.18933636521343228, -0.0010024743349031492, -0.0005637766302076818, 0.0};
-  return Camera(240, 180, 199.37143467278824, 199.7078674353677, 133.75438071590816, 113.99216995027632, d);
-}
 
 // A fisheye lens (equidistant coefficients of a typical 180° lens).
 Camera fisheye() {

@@ -6,14 +6,12 @@
 #include <filesystem>
 #include <limits>
 
+#include "efio/camera/davis_ijrr17.hpp"
 #include "efio/imu/noise.hpp"
 
 namespace efio::sim {
 
 camera::Rig defaultSimRig() {
-  camera::Distortion d;
-  d.type = camera::DistortionType::RadTan;
-  d.k = {-0.38289915571515265, 0.18933636521343228, -0.0010024743349031492, -0.0005637766302076818, 0.0};
   Eigen::Matrix4d T;
   T << 0.999905117246, -0.0122374970355, 0.00632456886338, 0.00674696422488,  //
       0.0121780171243, 0.999882045134, 0.00935904469797, 0.0007279224709,    //
@@ -21,9 +19,7 @@ camera::Rig defaultSimRig() {
       0.0, 0.0, 0.0, 1.0;
   camera::Rig rig;
   rig.label = "efio-sim DAVIS240C";
-  rig.cameras.push_back({"davis", camera::Camera(240, 180, 199.37143467278824, 199.7078674353677, 133.75438071590816,
-                                                 113.99216995027632, d),
-                         SE3(T)});
+  rig.cameras.push_back({"davis", camera::davisIjrr17(), SE3(T)});
   rig.imu.gyro_noise_density = 12.0e-4;
   rig.imu.acc_noise_density = 8.0e-3;
   rig.imu.gyro_random_walk = 2.0e-5;
