@@ -51,6 +51,16 @@ double worstDrift(const estimator::RunResult& r) {
   return worst;
 }
 
+// The same poses at the same times, bit for bit.
+void requireSameEstimates(const estimator::RunResult& a, const estimator::RunResult& b) {
+  REQUIRE(a.estimate.size() == b.estimate.size());
+  for (std::size_t i = 0; i < a.estimate.size(); ++i) {
+    REQUIRE(a.estimate[i].t == b.estimate[i].t);
+    REQUIRE(a.estimate[i].pose.translation() == b.estimate[i].pose.translation());
+    REQUIRE(a.estimate[i].pose.quaternion().coeffs() == b.estimate[i].pose.quaternion().coeffs());
+  }
+}
+
 template <class C>
 eval::Metrics accuracy(const estimator::RunResult& r) {
   for (const auto& o : r.outputs) {
@@ -84,12 +94,7 @@ TEST_CASE("frames and IMU track the simulated poster within 0.6 percent", "[e2e]
 
 TEST_CASE("the single-threaded estimator is bit-identical run to run", "[e2e][estimator]") {
   const auto a = runOn<estimator::FramesImu>(sequence()), b = runOn<estimator::FramesImu>(sequence());
-  REQUIRE(a.estimate.size() == b.estimate.size());
-  for (std::size_t i = 0; i < a.estimate.size(); ++i) {
-    REQUIRE(a.estimate[i].t == b.estimate[i].t);
-    REQUIRE(a.estimate[i].pose.translation() == b.estimate[i].pose.translation());
-    REQUIRE(a.estimate[i].pose.quaternion().coeffs() == b.estimate[i].pose.quaternion().coeffs());
-  }
+  requireSameEstimates(a, b);
 }
 
 TEST_CASE("with the frontends side by side the estimate is the single thread's, bit for bit", "[e2e][estimator]") {
@@ -97,12 +102,7 @@ TEST_CASE("with the frontends side by side the estimate is the single thread's, 
   p.parallel_frontends = true;
   const auto a = runOn<estimator::EventsFramesImu>(sequence()), b = runOn<estimator::EventsFramesImu>(sequence(), p);
   REQUIRE(a.estimate.size() > 80);
-  REQUIRE(a.estimate.size() == b.estimate.size());
-  for (std::size_t i = 0; i < a.estimate.size(); ++i) {
-    REQUIRE(a.estimate[i].t == b.estimate[i].t);
-    REQUIRE(a.estimate[i].pose.translation() == b.estimate[i].pose.translation());
-    REQUIRE(a.estimate[i].pose.quaternion().coeffs() == b.estimate[i].pose.quaternion().coeffs());
-  }
+  requireSameEstimates(a, b);
 }
 
 // The frontend then tracks frame k+1 before frame k is optimised (one frame of lag in its
