@@ -4,7 +4,6 @@
 // lines), a ROS bag (a file starting with "#ROSBAG V2.0", when efio was built with the rosbag
 // plugin), or a ROS 2 bag (a folder with metadata.yaml, or its SQLite or MCAP file; the rosbag2
 // plugin), or an HDF5 file in the MVSEC, DSEC or M3ED layout (the hdf5 plugin).
-#include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -12,6 +11,7 @@
 #include <string>
 #include <string_view>
 
+#include "options.hpp"
 #include "efio/core/error.hpp"
 #include "efio/core/source.hpp"
 #include "efio/plugins/aedat/aedat_source.hpp"
@@ -51,11 +51,8 @@ inline std::string* topicOption(const std::string& option, DatasetOptions& o) {
 
 /// "--imu-range G,DPS": the IMU's full scale, ±G g and ±DPS °/s.
 inline void parseImuRange(const std::string& v, DatasetOptions& o) {
-  // Both numbers whole ("8x,1000" is refused, not read as 8).
-  const auto number = [](std::string_view text, double& out) {
-    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), out);
-    return ec == std::errc() && end == text.data() + text.size() && out > 0;
-  };
+  // Both numbers whole ("8x,1000" is refused, not read as 8) and positive.
+  const auto number = [](std::string_view text, double& out) { return wholeNumber(text, out) && out > 0; };
   const auto comma = v.find(',');
   double g = 0, dps = 0;
   if (comma == std::string::npos || !number(std::string_view(v).substr(0, comma), g) ||
