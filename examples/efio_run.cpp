@@ -85,6 +85,14 @@ struct Options {
 
 // Whether the run spreads over two cores (see --threads): the recording read ahead, the
 // frontends side by side.
+// What a mode reads of a recording: F+I skips the events, E+I the frames' images (it keeps
+// their timestamps: its clock). The estimate is the same, with less to read.
+examples::DatasetOptions readFor(examples::DatasetOptions d, bool events, bool frames) {
+  d.read_events = d.read_events && events;
+  d.decode_frames = d.decode_frames && frames;
+  return d;
+}
+
 bool usesTwoCores(const Options& o) { return o.threads == 2 || (o.threads == 0 && std::thread::hardware_concurrency() >= 2); }
 
 struct ModeReport {
@@ -372,6 +380,8 @@ int main(int argc, char** argv) {
     }
     std::optional<Recorded> recorded;
     std::unique_ptr<Source> opened;  // the dataset, opened once for its sensor size; the first mode reads it
+    const bool first_uses_events = o.mode != "fi", first_uses_frames = o.mode != "ei";
+    const auto opened_with = readFor(o.dataset_options, first_uses_events, first_uses_frames);
     camera::Rig rig;
     if (!o.live.empty()) {
       std::signal(SIGINT, onSignal);
@@ -389,7 +399,7 @@ int main(int argc, char** argv) {
       recorded = simulate(o);
       rig = recorded->rig;
     } else {
-      opened = examples::openDataset(o.dataset, o.dataset_options);
+      opened = examples::openDataset(o.dataset, opened_with);
       rig = datasetRig(o, opened->info());
       for (const auto& w : rig.warnings) std::cerr << "efio_run: warning: " << w << '\n';
     }
@@ -399,9 +409,12 @@ int main(int argc, char** argv) {
       if (o.start == 0 && o.duration == 0) return s;
       return std::make_unique<SliceSource>(std::move(s), o.start, o.duration);
     };
-    auto source = [&]() -> std::unique_ptr<Source> {
+    auto source = [&]<class C>() -> std::unique_ptr<Source> {
       if (recorded) return slice(std::make_unique<MemorySource>(recorded->info, recorded->all));
-      auto s = slice(opened ? std::move(opened) : examples::openDataset(o.dataset, o.dataset_options));
+      const auto read = readFor(o.dataset_options, C::use_events, C::use_frames);
+      const bool reuse = opened && read.read_events == opened_with.read_events && read.decode_frames == opened_with.decode_frames;
+      auto s = slice(reuse ? std::move(opened) : examples::openDataset(o.dataset, read));
+      opened.reset();
       // A recording is read on a thread of its own, ahead of the estimator, unless told to
       // use one thread or the machine has one core: the same batches in the same order, so
       // the same output. A live camera has its own reader.
@@ -420,7 +433,7 @@ int main(int argc, char** argv) {
     if (o.duration > 0) expected = recorded ? std::min(expected, o.duration) : o.duration;
     std::vector<ModeReport> reports;
     auto one = [&]<class C>() {
-      auto s = source();
+      auto s = source.template operator()<C>();
       reports.push_back(runMode<C>(*s, rig, o, expected));
       if (const auto n = reports.back().run.dropped.invalid_imu)
         std::cerr << "efio_run: mode " << C::name << ": " << n << " IMU sample(s) rejected (non-finite or beyond 200 m/s², 40 rad/s)\n";

@@ -33,6 +33,9 @@ struct DatasetOptions {
   int width = 0, height = 0;  ///< sensor size when the data does not say (0: automatic)
   bool read_events = true;
   bool read_frames = true;
+  /// false: the frames' timestamps without their images where the format lets it save the
+  /// decoding (ECD's PNGs); for a mode that uses the frames as its clock only.
+  bool decode_frames = true;
   bool tolerate_disorder = false;
   double imu_acc_range_g = 0, imu_gyro_range_dps = 0;  ///< IMU full scale where the file does not say (AEDAT 2.0)
   /// A ROS bag's topics (--events-topic, ...); empty: the ECD names, else the one of its type.
@@ -79,6 +82,7 @@ PluginOptions pluginOptions(const DatasetOptions& o) {
   p.read_events = o.read_events;
   p.read_frames = o.read_frames;
   p.tolerate_disorder = o.tolerate_disorder;
+  if constexpr (requires { p.decode_frames; }) p.decode_frames = o.decode_frames;
   if constexpr (requires { p.topics; }) p.topics = {o.events_topic, o.image_topic, o.imu_topic, o.pose_topic};
   if constexpr (requires { p.imu_acc_range_g; }) {
     p.imu_acc_range_g = o.imu_acc_range_g;

@@ -153,6 +153,41 @@ TEST_CASE("efio_run on an ECD folder without ground truth writes the trajectory 
   CHECK(!fs::exists(dir / "out" / "fi" / "metrics.json"));
 }
 
+TEST_CASE("efio_run reads what the mode uses: frames + IMU not the events, events + IMU not the images", "[e2e][programs]") {
+  efio::sim::SimParams p;
+  p.trajectory.duration = 4.0;
+  efio::sim::SimSource sim(p);
+  const fs::path dir = efio::test::scratchDir("efio_run_partial");
+  {
+    efio::ecd::EcdWriter w(dir / "data");
+    w.write(efio::readAll(sim));
+    w.close();
+  }
+  efio::io::writeKalibrRig((dir / "data" / "camchain-imucam.yaml").string(), (dir / "data" / "imu.yaml").string(), p.rig);
+  const auto run = [&](const std::string& mode) {
+    return efioRun("--dataset " + (dir / "data").string() + " --mode " + mode + " --out " + (dir / "out").string());
+  };
+  fs::rename(dir / "data" / "events.txt", dir / "events.txt");
+  std::ofstream(dir / "data" / "events.txt") << "not an event\n";
+  const Run frames = run("fi");
+  INFO(frames.output);
+  CHECK(frames.status == 0);
+  const Run events = run("ei");
+  CHECK(events.status == 1);
+  CHECK(events.output.find("events.txt") != std::string::npos);
+
+  fs::rename(dir / "events.txt", dir / "data" / "events.txt");
+  for (const auto& entry : fs::directory_iterator(dir / "data" / "images"))
+    if (entry.path().filename() != "frame_00000000.png") fs::remove(entry.path());  // the first gives the size
+  const Run without_images = run("ei");
+  INFO(without_images.output);
+  CHECK(without_images.status == 0);
+  CHECK(efio::io::readTrajectory((dir / "out" / "ei" / "trajectory.txt").string()).size() > 50);
+  const Run needs_images = run("fi");
+  CHECK(needs_images.status == 1);
+  CHECK(needs_images.output.find("cannot read image 'images/frame_00000001.png'") != std::string::npos);
+}
+
 TEST_CASE("efio_run gives the same trajectory from ROS 2 bags (SQLite and MCAP), MVSEC HDF5 and one thread as from the ECD folder",
           "[e2e][programs][rosbag2][hdf5]") {
   efio::sim::SimParams p;

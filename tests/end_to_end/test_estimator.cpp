@@ -8,7 +8,10 @@
 
 #include "efio/core/memory_source.hpp"
 #include "efio/eval/metrics.hpp"
+#include "efio/plugins/ecd/ecd_source.hpp"
+#include "efio/plugins/ecd/ecd_writer.hpp"
 #include "efio/plugins/sim/simulator.hpp"
+#include "../test_helpers.hpp"
 #include "recorded.hpp"
 
 using namespace efio;
@@ -103,6 +106,30 @@ TEST_CASE("with the frontends side by side the estimate is the single thread's, 
   const auto a = runOn<estimator::EventsFramesImu>(sequence()), b = runOn<estimator::EventsFramesImu>(sequence(), p);
   REQUIRE(a.estimate.size() > 80);
   requireSameEstimates(a, b);
+}
+
+// efio_run reads of a recording only what the mode uses: frames + IMU skip the events,
+// events + IMU the frames' images (their timestamps stay: they are its clock).
+TEST_CASE("a mode's estimate is the same without reading what the mode does not use", "[e2e][estimator][ecd]") {
+  const auto dir = test::scratchDir("e2e-partial-reading");
+  {
+    ecd::EcdWriter w(dir);
+    w.write(sequence().all);
+    w.close();
+  }
+  const auto runEcd = [&]<class C>(const ecd::EcdOptions& o) {
+    ecd::EcdSource source(dir, o);
+    return estimator::run<C>(source, sequence().rig, {});
+  };
+  ecd::EcdOptions no_events, no_images;
+  no_events.read_events = false;
+  no_images.decode_frames = false;
+  const auto fi = runEcd.template operator()<estimator::FramesImu>({});
+  REQUIRE(fi.estimate.size() > 80);
+  requireSameEstimates(fi, runEcd.template operator()<estimator::FramesImu>(no_events));
+  const auto ei = runEcd.template operator()<estimator::EventsImu>({});
+  REQUIRE(ei.estimate.size() > 80);
+  requireSameEstimates(ei, runEcd.template operator()<estimator::EventsImu>(no_images));
 }
 
 // The frontend then tracks frame k+1 before frame k is optimised (one frame of lag in its

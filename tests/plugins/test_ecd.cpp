@@ -51,6 +51,39 @@ TEST_CASE("an ECD folder written by efio reads back identically", "[ecd]") {
   }
 }
 
+TEST_CASE("an ECD folder read without what a mode does not use: no events, or frames without images", "[ecd]") {
+  const Batch original = smallSequence();
+  const auto dir = writeSequence("ecd-partial", original);
+  efio::ecd::EcdOptions no_events;
+  no_events.read_events = false;
+  EcdSource frames_only(dir, no_events);
+  CHECK_FALSE(frames_only.info().has_events);
+  const Batch without_events = readAll(frames_only);
+  CHECK(without_events.events.empty());
+  CHECK(without_events.imu == original.imu);
+  CHECK(without_events.frames.size() == original.frames.size());
+
+  // The frames' timestamps only (a clock): the image files are not even opened, except the
+  // first, for the sensor size.
+  REQUIRE(original.frames.size() > 2);
+  for (const auto& entry : fs::directory_iterator(dir / "images"))
+    if (entry.path().filename() != "frame_00000000.png") fs::remove(entry.path());
+  efio::ecd::EcdOptions no_images;
+  no_images.decode_frames = false;
+  EcdSource timestamps(dir, no_images);
+  CHECK(timestamps.info().width == 240);
+  CHECK(timestamps.info().has_frames);
+  const Batch clock = readAll(timestamps);
+  CHECK(clock.events == original.events);
+  REQUIRE(clock.frames.size() == original.frames.size());
+  for (std::size_t i = 0; i < clock.frames.size(); ++i) {
+    CHECK(clock.frames[i].t == original.frames[i].t);
+    CHECK(clock.frames[i].image.empty());
+  }
+  EcdSource images(dir);  // and reading them, it fails at the first one missing
+  CHECK_THROWS_WITH(readAll(images), Catch::Contains("cannot read image 'images/frame_00000001.png'"));
+}
+
 TEST_CASE("the real ECD excerpt with 17-digit timestamps reads completely", "[ecd][real-data]") {
   const fs::path dir = efio::test::sourcePath("../shared/reference/real-data/ecd-rotation-excerpts/boxes_rotation");
   if (!fs::exists(dir)) {

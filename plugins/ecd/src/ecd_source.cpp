@@ -165,7 +165,8 @@ struct EcdSource::Streams {
     }
   }
 
-  Frame loadFrame(int width, int height) {
+  Frame loadFrame(int width, int height, bool decode) {
+    if (!decode) return Frame{frames->peek()->t, {}, {}};
     const fs::path image = folder / frames->image_path;
     cv::Mat m = readImage(image);
     if (m.channels() == 3) cv::cvtColor(m, m, cv::COLOR_BGR2GRAY);
@@ -186,7 +187,7 @@ bool EcdSource::looksLikeEcdFolder(const fs::path& path) {
 }
 
 EcdSource::EcdSource(const fs::path& folder, EcdOptions options)
-    : streams_(std::make_unique<Streams>()), batch_duration_(options.batch_duration) {
+    : streams_(std::make_unique<Streams>()), batch_duration_(options.batch_duration), decode_frames_(options.decode_frames) {
   if (!fs::is_directory(folder)) throw FileError(folder.string(), "not a directory (expected an ECD sequence folder)");
   if (batch_duration_ <= 0) throw ConfigError("EcdSource: batch_duration must be positive");
   auto& s = *streams_;
@@ -262,7 +263,7 @@ std::optional<Batch> EcdSource::next() {
   if (s.frames) {
     while (const FrameEntry* f = s.frames->peek()) {
       if (f->t >= end) break;
-      b.frames.push_back(s.loadFrame(info_.width, info_.height));
+      b.frames.push_back(s.loadFrame(info_.width, info_.height, decode_frames_));
       s.frames->pop();
     }
   }

@@ -20,6 +20,9 @@ struct EcdOptions {
   Duration batch_duration = milliseconds(50);
   bool read_events = true;
   bool read_frames = true;
+  /// false: frames carry their timestamps only and no image (the PNGs are not decoded), for
+  /// a mode whose clock is the frames but which does not look at them (events + IMU).
+  bool decode_frames = true;
   /// Drop and count lines whose timestamp goes backwards instead of failing.
   bool tolerate_disorder = false;
 };
@@ -43,6 +46,7 @@ class EcdSource final : public Source {
   std::unique_ptr<Streams> streams_;
   SourceInfo info_;
   Duration batch_duration_;
+  bool decode_frames_;
 };
 
 }  // namespace efio::ecd
