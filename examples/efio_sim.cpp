@@ -44,6 +44,8 @@ const char* kUsage = R"(usage: efio_sim --out DIR [options]
   --bright-gain G          the region's gain (default 100)
   --frame-gain G           frame DN = 255 G radiance (default 0.9; 0.15: dark frames)
   --exposure MS            frame exposure in ms (default 5; longer: more blur)
+  --frame-rate HZ          standard frames per second (default 24)
+  --imu-rate HZ            IMU samples per second (default 1000)
   --lights-off T D         illumination x1/50 from T for D seconds
   --no-frames              events and IMU only
   --no-imu-noise           exact IMU samples (biases still applied)
@@ -165,6 +167,11 @@ int main(int argc, char** argv) {
         p.frames.gain = number("--frame-gain", value());
       } else if (a == "--exposure") {
         p.frames.exposure = efio::secondsToNs(1e-3 * number("--exposure", value()));
+      } else if (a == "--frame-rate") {
+        p.frames.rate = number("--frame-rate", value());
+      } else if (a == "--imu-rate") {
+        p.imu.rate = number("--imu-rate", value());
+        p.rig.imu.rate_hz = p.imu.rate;  // what the written IMU calibration says
       } else if (a == "--noise-rate") {
         p.events.noise_rate = number("--noise-rate", value());
       } else if (a == "--lights-off") {
