@@ -83,8 +83,6 @@ struct Options {
   bool sim_hdr = false;
 };
 
-// Whether the run spreads over two cores (see --threads): the recording read ahead, the
-// frontends side by side.
 // What a mode reads of a recording: F+I skips the events, E+I the frames' images (it keeps
 // their timestamps: its clock). The estimate is the same, with less to read.
 examples::DatasetOptions readFor(examples::DatasetOptions d, bool events, bool frames) {
@@ -93,6 +91,8 @@ examples::DatasetOptions readFor(examples::DatasetOptions d, bool events, bool f
   return d;
 }
 
+// Whether the run spreads over two cores (see --threads): the recording read ahead, the
+// frontends side by side.
 bool usesTwoCores(const Options& o) { return o.threads == 2 || (o.threads == 0 && std::thread::hardware_concurrency() >= 2); }
 
 struct ModeReport {
