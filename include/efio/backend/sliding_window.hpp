@@ -78,6 +78,12 @@ struct SlidingWindowParams {
   double max_latency = 0.01;
   std::array<double, 2> initial_latency = {0.0, 0.0};
   int max_iterations = 4;  ///< Ceres iterations per frame (6: as accurate, 1.5x slower)
+  /// Ceres' first trust region (Levenberg-Marquardt damping 1/radius of each column's
+  /// curvature). Ceres' own 1e4 damps the window's weakly observed directions (the gyro
+  /// bias against the rotation and velocity) so much that each frame's solve moves along
+  /// them by a small fraction, its third and fourth iterations still lowering the cost by
+  /// 6e-4 each; at 1e12 the steps are Gauss-Newton's and those iterations lower it by 1e-5.
+  double initial_trust_region = 1e4;
   double max_solver_time = 0.2;        ///< s per optimisation
   Eigen::Vector3d gravity = imu::gravityWorld();
 };
@@ -208,6 +214,7 @@ class CeresSlidingWindow {
       }
       options.linear_solver_ordering = order;
     }
+    options.initial_trust_region_radius = p_.initial_trust_region;
     options.num_threads = 1;  // deterministic
     ceres::Solver::Summary summary;
     ceres::Solve(options, &problem, &summary);

@@ -67,6 +67,7 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
     add("backend.initial_acc_bias_sigma", &p.backend.initial_acc_bias_sigma, "m/s^2, prior on the accelerometer bias at the first state");
     add("backend.min_observations", &p.backend.min_observations, "observations before a landmark is optimised");
     add("backend.max_iterations", &p.backend.max_iterations, "Ceres iterations per frame");
+    add("backend.initial_trust_region", &p.backend.initial_trust_region, "Ceres' first trust region radius (damping 1/radius)");
     add("backend.estimate_latency_events", &p.backend.estimate_latency[0], "estimate the event tracks' latency along their image velocity");
     add("backend.estimate_latency_frames", &p.backend.estimate_latency[1], "estimate the frame tracks' latency along their image velocity");
     add("backend.latency_gain", &p.backend.latency_gain, "fraction of the residuals' latency taken per optimisation");
