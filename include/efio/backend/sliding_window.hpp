@@ -79,10 +79,11 @@ struct SlidingWindowParams {
   std::array<double, 2> initial_latency = {0.0, 0.0};
   int max_iterations = 4;  ///< Ceres iterations per frame (6: as accurate, 1.5x slower)
   /// Ceres' first trust region (Levenberg-Marquardt damping 1/radius of each column's
-  /// curvature). Ceres' own 1e4 damps the window's weakly observed directions (the gyro
-  /// bias against the rotation and velocity) so much that each frame's solve moves along
-  /// them by a small fraction, its third and fourth iterations still lowering the cost by
-  /// 6e-4 each; at 1e12 the steps are Gauss-Newton's and those iterations lower it by 1e-5.
+  /// curvature). Ceres' own 1e4 damps the window's weakly observed directions, so each
+  /// frame's solve moves along them by a fraction (its third and fourth iterations still
+  /// lower the cost by 6e-4 each); at 1e12 the steps are Gauss-Newton's and those lower
+  /// it by 1e-5, but the damping steadies the window after a hover (hover-move 1.5 ->
+  /// 2.6 cm with 1e12 and 3 iterations: docs/results.md), so it stays at 1e4.
   double initial_trust_region = 1e4;
   double max_solver_time = 0.2;        ///< s per optimisation
   Eigen::Vector3d gravity = imu::gravityWorld();
