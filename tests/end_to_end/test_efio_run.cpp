@@ -44,6 +44,16 @@ fs::path ecdFolder(const std::string& name, const efio::Batch& batch) {
   return dir;
 }
 
+// An ECD folder `dir`/data of `batch` with the Kalibr files of `rig` beside it, as
+// efio_run finds them by default.
+fs::path ecdFolderWithRig(const fs::path& dir, const efio::Batch& batch, const efio::camera::Rig& rig) {
+  efio::ecd::EcdWriter w(dir / "data");
+  w.write(batch);
+  w.close();
+  efio::io::writeKalibrRig((dir / "data" / "camchain-imucam.yaml").string(), (dir / "data" / "imu.yaml").string(), rig);
+  return dir / "data";
+}
+
 // A tiny recording: 0.1 s of IMU at rest, events and 2 frames of the given size.
 efio::Batch tinyRecording(int width, int height, bool imu) {
   efio::Batch b;
@@ -135,12 +145,7 @@ TEST_CASE("efio_run on an ECD folder without ground truth writes the trajectory 
   efio::Batch all = efio::readAll(sim);
   all.ground_truth.clear();
   const fs::path dir = efio::test::scratchDir("efio_run_no_gt");
-  {
-    efio::ecd::EcdWriter w(dir / "data");
-    w.write(all);
-    w.close();
-  }
-  efio::io::writeKalibrRig((dir / "data" / "camchain-imucam.yaml").string(), (dir / "data" / "imu.yaml").string(), p.rig);
+  ecdFolderWithRig(dir, all, p.rig);
   const Run r = efioRun("--dataset " + (dir / "data").string() + " --mode fi --out " + (dir / "out").string());
   INFO(r.output);
   REQUIRE(r.status == 0);
@@ -158,12 +163,7 @@ TEST_CASE("efio_run reads what the mode uses: frames + IMU not the events, event
   p.trajectory.duration = 4.0;
   efio::sim::SimSource sim(p);
   const fs::path dir = efio::test::scratchDir("efio_run_partial");
-  {
-    efio::ecd::EcdWriter w(dir / "data");
-    w.write(efio::readAll(sim));
-    w.close();
-  }
-  efio::io::writeKalibrRig((dir / "data" / "camchain-imucam.yaml").string(), (dir / "data" / "imu.yaml").string(), p.rig);
+  ecdFolderWithRig(dir, efio::readAll(sim), p.rig);
   const auto run = [&](const std::string& mode) {
     return efioRun("--dataset " + (dir / "data").string() + " --mode " + mode + " --out " + (dir / "out").string());
   };

@@ -150,6 +150,7 @@ struct EcdSource::Streams {
   std::optional<TextStream<FrameEntry, imageParser>> frames;
   std::size_t last_batch_events = 0;  // to reserve the next batch
   fs::path folder;
+  bool decode_frames = true;  // false: the frames' timestamps only
   Trajectory ground_truth;
   std::size_t gt_next = 0;
   std::optional<Timestamp> batch_start;
@@ -165,8 +166,8 @@ struct EcdSource::Streams {
     }
   }
 
-  Frame loadFrame(int width, int height, bool decode) {
-    if (!decode) return Frame{frames->peek()->t, {}, {}};
+  Frame loadFrame(int width, int height) {
+    if (!decode_frames) return Frame{frames->peek()->t, {}, {}};
     const fs::path image = folder / frames->image_path;
     cv::Mat m = readImage(image);
     if (m.channels() == 3) cv::cvtColor(m, m, cv::COLOR_BGR2GRAY);
@@ -187,11 +188,12 @@ bool EcdSource::looksLikeEcdFolder(const fs::path& path) {
 }
 
 EcdSource::EcdSource(const fs::path& folder, EcdOptions options)
-    : streams_(std::make_unique<Streams>()), batch_duration_(options.batch_duration), decode_frames_(options.decode_frames) {
+    : streams_(std::make_unique<Streams>()), batch_duration_(options.batch_duration) {
   if (!fs::is_directory(folder)) throw FileError(folder.string(), "not a directory (expected an ECD sequence folder)");
   if (batch_duration_ <= 0) throw ConfigError("EcdSource: batch_duration must be positive");
   auto& s = *streams_;
   s.folder = folder;
+  s.decode_frames = options.decode_frames;
   info_.name = folder.string();
 
   auto require = [&](const char* name) {
@@ -263,7 +265,7 @@ std::optional<Batch> EcdSource::next() {
   if (s.frames) {
     while (const FrameEntry* f = s.frames->peek()) {
       if (f->t >= end) break;
-      b.frames.push_back(s.loadFrame(info_.width, info_.height, decode_frames_));
+      b.frames.push_back(s.loadFrame(info_.width, info_.height));
       s.frames->pop();
     }
   }

@@ -46,7 +46,6 @@ class EcdSource final : public Source {
   std::unique_ptr<Streams> streams_;
   SourceInfo info_;
   Duration batch_duration_;
-  bool decode_frames_;
 };
 
 }  // namespace efio::ecd
