@@ -44,6 +44,8 @@ const char* kUsage = R"(usage: efio_sim --out DIR [options]
   --bright-gain G          the region's gain (default 100)
   --frame-gain G           frame DN = 255 G radiance (default 0.9; 0.15: dark frames)
   --exposure MS            frame exposure in ms (default 5; longer: more blur)
+  --auto-exposure DN       frames under the DAVIS source's auto-exposure, aiming at a mean
+                           of DN (the DAVIS default: 70); --exposure is the first frame's
   --frame-rate HZ          standard frames per second (default 24)
   --imu-rate HZ            IMU samples per second (default 1000)
   --lights-off T D         illumination x1/50 from T for D seconds
@@ -167,6 +169,9 @@ int main(int argc, char** argv) {
         p.frames.gain = number("--frame-gain", value());
       } else if (a == "--exposure") {
         p.frames.exposure = efio::secondsToNs(1e-3 * number("--exposure", value()));
+      } else if (a == "--auto-exposure") {
+        p.frames.auto_exposure.enabled = true;
+        p.frames.auto_exposure.target = number("--auto-exposure", value());
       } else if (a == "--frame-rate") {
         p.frames.rate = number("--frame-rate", value());
       } else if (a == "--imu-rate") {

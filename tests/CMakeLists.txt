@@ -17,6 +17,7 @@ add_executable(efio_unit_tests
   io/test_trajectory.cpp
   core/test_synchronizer.cpp
   core/test_prefetch_source.cpp
+  core/test_auto_exposure.cpp
   events/test_windows_depth.cpp
   imu/test_preintegration.cpp
   imu/test_propagation.cpp

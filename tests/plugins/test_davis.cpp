@@ -1,5 +1,5 @@
 // The DAVIS plugin without a camera: the decoder against streams built word by word from
-// the protocol, the protocol tables, auto-exposure, raw captures, and discovery.
+// the protocol, the protocol tables, raw captures, and discovery.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -9,7 +9,6 @@
 #include "efio/core/error.hpp"
 #include "efio/core/memory_source.hpp"
 #include "efio/imu/noise.hpp"
-#include "efio/plugins/davis/auto_exposure.hpp"
 #include "efio/plugins/davis/davis_source.hpp"
 #include "efio/plugins/davis/decoder.hpp"
 #include "efio/plugins/davis/raw_capture_source.hpp"
@@ -334,36 +333,6 @@ TEST_CASE("DAVIS protocol: default configuration, start and stop sequences", "[d
   CHECK(halt.back() == davis::Step::wait(10));
   CHECK_THROWS_WITH(davis::chipFromId(6), "DAVIS chip id 6 (DAVIS640) is not supported (efio supports DAVIS240A/B/C and DAVIS346A/B/C)");
   CHECK_THROWS_WITH(davis::chipFromName("dvxplorer"), "unknown DAVIS chip 'dvxplorer' (expected davis240c or davis346)");
-}
-
-TEST_CASE("DAVIS auto-exposure drives the mean intensity to its target within its bounds", "[davis]") {
-  // A scene whose unsaturated intensity is k × exposure: 70 needs 7000 µs.
-  auto shoot = [](double k, double exposure_us) { return cv::Mat(60, 80, CV_8UC1, cv::Scalar(std::min(255.0, k * exposure_us))); };
-  const davis::AutoExposure ae;
-  for (double start : {500.0, 4000.0, 25000.0}) {  // dark, close, saturated
-    double e = start;
-    int frames = 0;
-    for (; frames < 30; ++frames) {
-      const auto next = ae.update(shoot(0.01, e), e);
-      if (!next) break;
-      e = *next;
-    }
-    INFO("from " << start << " µs");
-    CHECK(frames < 15);
-    CHECK(std::abs(0.01 * e - 70) <= 3);
-  }
-  // A scene too dark for any exposure: the upper bound holds.
-  double e = 4000;
-  for (int i = 0; i < 20; ++i)
-    if (auto n = ae.update(shoot(1e-4, e), e)) e = *n;
-  CHECK(e == 30000);
-  CHECK_FALSE(ae.update(shoot(1e-4, e), e));  // at the bound, nothing more to write
-  davis::AutoExposureParams off;
-  off.enabled = false;
-  CHECK_FALSE(davis::AutoExposure(off).update(shoot(0.01, 500), 500));
-  davis::AutoExposureParams bad;
-  bad.target = 300;
-  CHECK_THROWS_WITH(davis::AutoExposure(bad), "auto-exposure target must be within (0, 255)");
 }
 
 TEST_CASE("DAVIS raw capture: a file decoded in batches equals the stream decoded at once", "[davis]") {

@@ -176,6 +176,27 @@ TEST_CASE("frames: exposure, HDR saturation", "[sim]") {
   }
 }
 
+TEST_CASE("frames under auto-exposure settle at the target and expose longer in the dark", "[sim]") {
+  SimParams p = shortSequence("poster", 1.6);
+  p.frames.auto_exposure.enabled = true;  // the DAVIS source's controller: a mean of 70 DN
+  p.illumination.lights_off_start = 0.8;
+  p.illumination.lights_off_duration = 0.5;
+  SimSource sim(p);
+  const Batch all = drain(sim);
+  REQUIRE(all.frames.size() > 30);
+  REQUIRE(all.frames.front().exposure);
+  CHECK(*all.frames.front().exposure == p.frames.exposure);  // the first frame's is the one given
+  CHECK(cv::mean(all.frames.front().image)[0] > 90.0);        // too bright at 5 ms
+  for (const auto& f : all.frames) {
+    const double t = efio::nsToSeconds(f.t), mean = cv::mean(f.image)[0], ms = 1e-6 * static_cast<double>(*f.exposure);
+    INFO("frame at " << t << " s: " << ms << " ms, mean " << mean);
+    CHECK(ms <= 30.0);  // the controller's upper bound (below the frame period)
+    if (t > 0.4 && t < 0.78) CHECK(std::abs(mean - 70.0) < 10.0);
+    if (t > 1.1 && t < 1.29) CHECK(ms == Approx(30.0));  // a fiftieth of the light: as long as allowed
+  }
+  CHECK(*all.frames[12].exposure < p.frames.exposure);  // half a second in: shortened to reach 70
+}
+
 TEST_CASE("lights off: frames nearly black, events still present", "[sim]") {
   SimParams p = shortSequence("poster", 1.6);
   p.illumination.lights_off_start = 0.8;

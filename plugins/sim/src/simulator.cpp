@@ -186,7 +186,7 @@ std::unique_ptr<Scene> makeScene(const std::string& name) {
 }  // namespace
 
 SimSource::SimSource(SimParams params)
-    : params_(std::move(params)), rng_(params_.seed), step_(params_.events.min_step) {
+    : params_(std::move(params)), rng_(params_.seed), step_(params_.events.min_step), exposure_(params_.frames.exposure) {
   const auto& p = params_;
   if (p.rig.cameras.empty()) throw ConfigError("SimSource: the rig has no camera");
   if (!(p.trajectory.duration > 0)) throw ConfigError("SimSource: duration must be positive");
@@ -194,6 +194,7 @@ SimSource::SimSource(SimParams params)
   if (p.frames.enabled && (!(p.frames.rate > 0) || p.frames.exposure <= 0 || p.frames.exposure_samples < 1))
     throw ConfigError("SimSource: invalid frame rate or exposure");
   if (p.imu.enabled && !(p.imu.rate > 0)) throw ConfigError("SimSource: invalid IMU rate");
+  if (p.frames.enabled && p.frames.auto_exposure.enabled) auto_exposure_.emplace(p.frames.auto_exposure);
   scene_ = makeScene(p.scene);
   const auto& cam = p.rig.cameras.front();
   renderer_ = std::make_unique<Renderer>(*scene_, cam.camera);
@@ -347,21 +348,28 @@ Frame SimSource::frameAt(Timestamp tc) {
   const std::size_t n = log_prev_.size();
   scratch_.resize(n);
   std::vector<double> sum(n, 0.0);
+  const Duration e = exposure_;
   for (int j = 0; j < fp.exposure_samples; ++j) {
-    const Timestamp t = tc - fp.exposure / 2 + (2 * j + 1) * fp.exposure / (2 * fp.exposure_samples);
+    const Timestamp t = tc - e / 2 + (2 * j + 1) * e / (2 * fp.exposure_samples);
     renderer_->render(cameraPose(t), illumination(t), params_.illumination.hdr, scratch_.data());
     ++renders_;
     for (std::size_t i = 0; i < n; ++i) sum[i] += scratch_[i];
   }
   Frame f;
   f.t = tc;
-  f.exposure = fp.exposure;
+  f.exposure = e;
   f.image = cv::Mat(info_.height, info_.width, CV_8UC1);
   std::normal_distribution<double> noise(0.0, fp.read_noise);
   auto* px = f.image.ptr<std::uint8_t>();
+  const double gain = fp.gain * (static_cast<double>(e) / static_cast<double>(fp.exposure));
   for (std::size_t i = 0; i < n; ++i) {
-    const double dn = 255.0 * fp.gain * sum[i] / fp.exposure_samples + noise(rng_);
+    const double dn = 255.0 * gain * sum[i] / fp.exposure_samples + noise(rng_);
     px[i] = static_cast<std::uint8_t>(std::clamp(std::lround(dn), 0L, 255L));
+  }
+  if (auto_exposure_) {
+    const double longest_us = 1e6 / fp.rate;
+    if (const auto next = auto_exposure_->update(f.image, 1e-3 * static_cast<double>(e)))
+      exposure_ = secondsToNs(1e-6 * std::min(*next, longest_us));
   }
   return f;
 }
@@ -403,7 +411,7 @@ std::optional<Batch> SimSource::next() {
     const double period = 1e9 / params_.frames.rate;
     for (;;) {
       const Timestamp tc = static_cast<Timestamp>(std::llround((static_cast<double>(next_frame_) + 0.5) * period));
-      if (tc >= b1 || tc + params_.frames.exposure / 2 > end_) break;
+      if (tc >= b1 || tc + exposure_ / 2 > end_) break;
       b.frames.push_back(frameAt(tc));
       ++next_frame_;
     }

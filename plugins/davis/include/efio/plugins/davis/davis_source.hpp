@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "efio/core/auto_exposure.hpp"
 #include "efio/core/source.hpp"
-#include "efio/plugins/davis/auto_exposure.hpp"
 #include "efio/plugins/davis/decoder.hpp"
 
 namespace efio::davis {

@@ -11,6 +11,7 @@
 
 #include "efio/camera/bearing_table.hpp"
 #include "efio/camera/rig.hpp"
+#include "efio/core/auto_exposure.hpp"
 #include "efio/core/source.hpp"
 #include "efio/plugins/sim/scene.hpp"
 #include "efio/plugins/sim/trajectory.hpp"
@@ -38,8 +39,13 @@ struct FrameSimParams {
   double rate = 24.0;                    ///< Hz
   Duration exposure = milliseconds(5);   ///< motion blur: radiance averaged over it
   int exposure_samples = 6;              ///< renders per exposure
-  double gain = 0.9;                     ///< DN = 255 · gain · radiance, clipped to 8 bit
+  double gain = 0.9;                     ///< DN = 255 · gain · radiance at `exposure`, clipped to 8 bit
   double read_noise = 2.0;               ///< DN, Gaussian
+  /// Auto exposure (off by default): after each frame the exposure follows the DAVIS
+  /// source's controller (efio/core/auto_exposure.hpp), at most one frame period; DN scale
+  /// with the exposure. A bright region entering the view then darkens the rest of the
+  /// next frames, and a dark scene gets long, blurred exposures.
+  AutoExposureParams auto_exposure = {.enabled = false};
 };
 
 struct ImuSimParams {
@@ -175,6 +181,8 @@ class SimSource final : public Source {
 
   // frame, IMU and ground-truth clocks
   std::size_t next_frame_ = 0, next_imu_ = 0, next_gt_ = 0;
+  Duration exposure_;  // the next frame's
+  std::optional<AutoExposure> auto_exposure_;
   Eigen::Vector3d gyro_bias_, acc_bias_;
 };
 
