@@ -54,6 +54,8 @@ const char* kUsage = R"(usage: efio_sim --out DIR [options]
   --time-offset S          camera-IMU time offset (IMU stamped t_cam + S)
   --contrast C             mean contrast threshold (default 0.25)
   --noise-rate R           background-activity events per pixel per second (default 0.1)
+  --bandwidth HZ           the pixels' photoreceptor cut-off at radiance 1, proportional to
+                           the radiance (default 0: ideal): in the dark events come late
 )";
 
 // An ECD folder, a ROS 2 bag or MVSEC HDF5 files.
@@ -177,6 +179,8 @@ int main(int argc, char** argv) {
       } else if (a == "--imu-rate") {
         p.imu.rate = number("--imu-rate", value());
         p.rig.imu.rate_hz = p.imu.rate;  // what the written IMU calibration says
+      } else if (a == "--bandwidth") {
+        p.events.bandwidth_hz = number("--bandwidth", value());
       } else if (a == "--noise-rate") {
         p.events.noise_rate = number("--noise-rate", value());
       } else if (a == "--lights-off") {

@@ -197,6 +197,38 @@ TEST_CASE("frames under auto-exposure settle at the target and expose longer in 
   CHECK(*all.frames[12].exposure < p.frames.exposure);  // half a second in: shortened to reach 70
 }
 
+TEST_CASE("pixels of a limited bandwidth answer the lights going out late", "[sim]") {
+  // A still camera, no noise: the only events are the switch's.
+  SimParams p = shortSequence("poster", 1.0);
+  p.trajectory.static_duration = 1.0;
+  p.events.noise_rate = 0;
+  p.illumination.lights_off_start = 0.5;  // dims over 0.50-0.52 s
+  p.illumination.lights_off_duration = 0.4;
+  auto offEvents = [&](double bandwidth_hz) {
+    p.events.bandwidth_hz = bandwidth_hz;
+    SimSource sim(p);
+    const Batch all = drain(sim);
+    std::size_t during = 0, after = 0, brighter = 0;
+    for (const auto& e : all.events) {
+      const double t = efio::nsToSeconds(e.t);
+      if (t >= 0.5 && t < 0.9) (e.polarity ? brighter : t < 0.53 ? during : after) += 1;
+    }
+    CHECK(brighter == 0);
+    return std::pair{during, after};
+  };
+  const auto [ideal_during, ideal_after] = offEvents(0.0);
+  INFO("ideal pixels: " << ideal_during << " OFF events in the switch, " << ideal_after << " after it");
+  CHECK(ideal_during > 10000);
+  CHECK(ideal_after == 0);
+  // 300 Hz at radiance 1: about 2.7 Hz at the poster's mean radiance in the dark (a 60 ms
+  // time constant): the pixels slow down as they dim, and much of the fall is signalled
+  // after the switch.
+  const auto [slow_during, slow_after] = offEvents(300.0);
+  INFO("300 Hz pixels: " << slow_during << " OFF events in the switch, " << slow_after << " after it");
+  CHECK(slow_after > ideal_during / 3);
+  CHECK(slow_during < ideal_during * 2 / 3);
+}
+
 TEST_CASE("lights off: frames nearly black, events still present", "[sim]") {
   SimParams p = shortSequence("poster", 1.6);
   p.illumination.lights_off_start = 0.8;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <numbers>
 
 #include "efio/camera/davis_ijrr17.hpp"
 #include "efio/imu/noise.hpp"
@@ -191,6 +192,7 @@ SimSource::SimSource(SimParams params)
   if (p.rig.cameras.empty()) throw ConfigError("SimSource: the rig has no camera");
   if (!(p.trajectory.duration > 0)) throw ConfigError("SimSource: duration must be positive");
   if (!(p.events.contrast > 0) || p.events.contrast_sigma < 0) throw ConfigError("SimSource: invalid contrast threshold");
+  if (!(p.events.bandwidth_hz >= 0)) throw ConfigError("SimSource: the pixels' bandwidth must be at least 0 Hz");
   if (p.frames.enabled && (!(p.frames.rate > 0) || p.frames.exposure <= 0 || p.frames.exposure_samples < 1))
     throw ConfigError("SimSource: invalid frame rate or exposure");
   if (p.imu.enabled && !(p.imu.rate > 0)) throw ConfigError("SimSource: invalid IMU rate");
@@ -272,6 +274,18 @@ void SimSource::renderLog(Timestamp t, std::vector<float>& out) {
   ++renders_;
 }
 
+// The pixels' low-pass, over a step in which the rendered input is taken as constant:
+// `after` holds the input rendered at the step's end and gets the filtered value.
+void SimSource::lowPass(const std::vector<float>& before, std::vector<float>& after, Duration dt) const {
+  const float eps = static_cast<float>(params_.events.log_eps);
+  const float k = static_cast<float>(-2.0 * std::numbers::pi * params_.events.bandwidth_hz * nsToSeconds(dt));
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    const float radiance = std::max(std::exp(after[i]) - eps, 0.0f);
+    const float a = 1.0f - std::exp(k * radiance);
+    after[i] = before[i] + a * (after[i] - before[i]);
+  }
+}
+
 void SimSource::eventsUntil(Timestamp t_end, EventArray& out) {
   const auto& ep = params_.events;
   const std::size_t n = log_prev_.size();
@@ -282,6 +296,7 @@ void SimSource::eventsUntil(Timestamp t_end, EventArray& out) {
   while (t_events_ < t_end) {
     const Timestamp t1 = std::min(t_events_ + step_, t_end);
     renderLog(t1, log_next_);
+    if (ep.bandwidth_hz > 0) lowPass(log_prev_, log_next_, t1 - t_events_);
     // The change of the (1 - edge_fraction) quantile pixel, from a histogram of |ΔL|.
     constexpr int kBins = 64;
     std::array<std::size_t, kBins + 1> hist{};

@@ -25,6 +25,10 @@ struct EventSimParams {
   Duration refractory = microseconds(50);
   double noise_rate = 0.1;       ///< background-activity events per pixel per second
   double log_eps = 1e-3;         ///< L = log(radiance + eps)
+  /// Photoreceptor bandwidth (Hz) at radiance 1, proportional to the radiance (v2e's
+  /// model): each pixel sees its log intensity through a first-order low-pass of that
+  /// cut-off, so in the dark its events come late and smeared. 0: ideal pixels.
+  double bandwidth_hz = 0.0;
   /// Adaptive render step: no pixel may change by more than max_log_change between two
   /// renders, except a fraction `edge_fraction` of pixels (occlusion edges, which change
   /// discontinuously whatever the step).
@@ -159,6 +163,7 @@ class SimSource final : public Source {
 
  private:
   void renderLog(Timestamp t, std::vector<float>& out);
+  void lowPass(const std::vector<float>& before, std::vector<float>& after, Duration dt) const;
   void eventsUntil(Timestamp t_end, EventArray& out);
   Frame frameAt(Timestamp t_center);
   ImuSample imuSample(Timestamp stamp);
