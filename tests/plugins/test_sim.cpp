@@ -195,6 +195,8 @@ TEST_CASE("frames under auto-exposure settle at the target and expose longer in 
     if (t > 1.1 && t < 1.29) CHECK(ms == Approx(30.0));  // a fiftieth of the light: as long as allowed
   }
   CHECK(*all.frames[12].exposure < p.frames.exposure);  // half a second in: shortened to reach 70
+  p.frames.auto_exposure.target = 300;
+  CHECK_THROWS_WITH(SimSource(p), "auto-exposure target must be within (0, 255)");
 }
 
 TEST_CASE("pixels of a limited bandwidth answer the lights going out late", "[sim]") {
@@ -227,6 +229,8 @@ TEST_CASE("pixels of a limited bandwidth answer the lights going out late", "[si
   INFO("300 Hz pixels: " << slow_during << " OFF events in the switch, " << slow_after << " after it");
   CHECK(slow_after > ideal_during / 3);
   CHECK(slow_during < ideal_during * 2 / 3);
+  p.events.bandwidth_hz = -1;
+  CHECK_THROWS_WITH(SimSource(p), "SimSource: the pixels' bandwidth must be at least 0 Hz");
 }
 
 TEST_CASE("lights off: frames nearly black, events still present", "[sim]") {
