@@ -5,6 +5,7 @@
 // DIR/NAME_data.hdf5 and NAME_gt.hdf5, NAME the folder's name).
 //   efio_sim --scene boxes --motion 6dof --duration 15 --seed 3 --out DIR
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -56,6 +57,7 @@ const char* kUsage = R"(usage: efio_sim --out DIR [options]
   --noise-rate R           background-activity events per pixel per second (default 0.1)
   --bandwidth HZ           the pixels' photoreceptor cut-off at radiance 1, proportional to
                            the radiance (default 0: ideal): in the dark events come late
+  --hot-pixels N           N hot pixels, each firing one polarity at 0.1-5 kHz whatever the light
 )";
 
 // An ECD folder, a ROS 2 bag or MVSEC HDF5 files.
@@ -181,6 +183,10 @@ int main(int argc, char** argv) {
         p.rig.imu.rate_hz = p.imu.rate;  // what the written IMU calibration says
       } else if (a == "--bandwidth") {
         p.events.bandwidth_hz = number("--bandwidth", value());
+      } else if (a == "--hot-pixels") {
+        const double n = number("--hot-pixels", value());
+        if (!(n >= 0 && n <= 1e6) || n != std::floor(n)) throw efio::ConfigError("efio_sim: --hot-pixels expects a whole number of pixels");
+        p.events.hot_pixels = static_cast<int>(n);
       } else if (a == "--noise-rate") {
         p.events.noise_rate = number("--noise-rate", value());
       } else if (a == "--lights-off") {

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
+#include <set>
 
 #include <opencv2/core.hpp>
 
@@ -231,6 +233,55 @@ TEST_CASE("pixels of a limited bandwidth answer the lights going out late", "[si
   CHECK(slow_during < ideal_during * 2 / 3);
   p.events.bandwidth_hz = -1;
   CHECK_THROWS_WITH(SimSource(p), "SimSource: the pixels' bandwidth must be at least 0 Hz");
+}
+
+TEST_CASE("hot pixels fire at their rate in the light and the dark, and change nothing else", "[sim]") {
+  // A still camera without noise, the lights out for half of the run.
+  SimParams p = shortSequence("poster", 1.0);
+  p.trajectory.static_duration = 1.0;
+  p.events.noise_rate = 0;
+  p.illumination.lights_off_start = 0.4;
+  p.illumination.lights_off_duration = 0.5;
+  auto perPixel = [&](int hot) {
+    p.events.hot_pixels = hot;
+    p.events.hot_rate_min = p.events.hot_rate_max = 1000.0;
+    SimSource sim(p);
+    std::map<std::pair<int, int>, std::vector<efio::Event>> events;
+    for (const auto& e : drain(sim).events) events[{e.x, e.y}].push_back(e);
+    return events;
+  };
+  const auto plain = perPixel(0);
+  const auto with_hot = perPixel(5);
+  int hot_found = 0;
+  std::size_t scene_events_lost = 0;
+  for (const auto& [px, events] : with_hot) {
+    // What a pixel fires beyond the scene's own events (the switches of the light, here).
+    std::multiset<std::pair<efio::Timestamp, bool>> extra;
+    for (const auto& e : events) extra.insert({e.t, e.polarity});
+    if (plain.count(px))
+      for (const auto& e : plain.at(px)) {
+        const auto it = extra.find({e.t, e.polarity});
+        if (it == extra.end()) ++scene_events_lost;
+        else extra.erase(it);
+      }
+    if (extra.empty()) continue;
+    ++hot_found;
+    INFO("hot pixel (" << px.first << ", " << px.second << "): " << extra.size() << " events of its own in 1 s");
+    CHECK(extra.size() >= 970);
+    CHECK(extra.size() <= 1030);
+    std::size_t in_dark = 0, on = 0;
+    for (const auto& [t, polarity] : extra) {
+      in_dark += efio::nsToSeconds(t) >= 0.45 && efio::nsToSeconds(t) < 0.85;
+      on += polarity;
+    }
+    CHECK(in_dark > 350);  // 400 expected: the dark does not quiet them
+    CHECK((on == 0 || on == extra.size()));
+  }
+  CHECK(hot_found == 5);
+  CHECK(scene_events_lost == 0);
+  CHECK(with_hot.size() >= plain.size());
+  p.events.hot_pixels = -1;
+  CHECK_THROWS_WITH(SimSource(p), "SimSource: hot pixels need a count of at least 0 and rates 0 < min <= max");
 }
 
 TEST_CASE("lights off: frames nearly black, events still present", "[sim]") {

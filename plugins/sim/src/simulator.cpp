@@ -193,6 +193,8 @@ SimSource::SimSource(SimParams params)
   if (!(p.trajectory.duration > 0)) throw ConfigError("SimSource: duration must be positive");
   if (!(p.events.contrast > 0) || p.events.contrast_sigma < 0) throw ConfigError("SimSource: invalid contrast threshold");
   if (!(p.events.bandwidth_hz >= 0)) throw ConfigError("SimSource: the pixels' bandwidth must be at least 0 Hz");
+  if (p.events.hot_pixels < 0 || (p.events.hot_pixels > 0 && !(p.events.hot_rate_min > 0 && p.events.hot_rate_max >= p.events.hot_rate_min)))
+    throw ConfigError("SimSource: hot pixels need a count of at least 0 and rates 0 < min <= max");
   if (p.frames.enabled && (!(p.frames.rate > 0) || p.frames.exposure <= 0 || p.frames.exposure_samples < 1))
     throw ConfigError("SimSource: invalid frame rate or exposure");
   if (p.imu.enabled && !(p.imu.rate > 0)) throw ConfigError("SimSource: invalid IMU rate");
@@ -244,6 +246,18 @@ SimSource::SimSource(SimParams params)
   gyro_bias_ = p.imu.initial_gyro_bias_sigma * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
   acc_bias_ = p.imu.initial_acc_bias_sigma * Eigen::Vector3d(g(rng_), g(rng_), g(rng_));
   last_event_.assign(n, INT64_MIN / 2);
+  hot_rng_.seed(p.seed ^ 0x686f74ULL);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int k = 0; k < p.events.hot_pixels; ++k) {
+    HotPixel h{};
+    h.x = static_cast<std::uint16_t>(std::uniform_int_distribution<int>(0, info_.width - 1)(hot_rng_));
+    h.y = static_cast<std::uint16_t>(std::uniform_int_distribution<int>(0, info_.height - 1)(hot_rng_));
+    h.polarity = (hot_rng_() & 1) != 0;
+    const double rate = p.events.hot_rate_min * std::pow(p.events.hot_rate_max / p.events.hot_rate_min, unit(hot_rng_));
+    h.period_ns = 1e9 / rate;
+    h.next = static_cast<Timestamp>(unit(hot_rng_) * h.period_ns);
+    hot_.push_back(h);
+  }
   renderLog(0, log_prev_);
   ref_ = log_prev_;
 }
@@ -349,6 +363,10 @@ void SimSource::eventsUntil(Timestamp t_end, EventArray& out) {
       step_events.push_back({t, static_cast<std::uint16_t>(static_cast<int>(i) % w),
                              static_cast<std::uint16_t>(static_cast<int>(i) / w), (rng_() & 1) != 0});
     }
+    // Hot pixels: each period jittered by ±50 %, whatever the light and the refractory.
+    for (HotPixel& h : hot_)
+      for (; h.next < t1; h.next += static_cast<Timestamp>(h.period_ns * (0.5 + std::uniform_real_distribution<double>(0, 1)(hot_rng_))))
+        step_events.push_back({(h.next + 500) / 1000 * 1000, h.x, h.y, h.polarity});
     std::stable_sort(step_events.begin(), step_events.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
     out.insert(out.end(), step_events.begin(), step_events.end());
 

@@ -29,6 +29,13 @@ struct EventSimParams {
   /// model): each pixel sees its log intensity through a first-order low-pass of that
   /// cut-off, so in the dark its events come late and smeared. 0: ideal pixels.
   double bandwidth_hz = 0.0;
+  /// Hot pixels (a real sensor's defects): this many pixels, drawn by the seed, each
+  /// firing on its own, at any light, at a rate log-uniform in [hot_rate_min, hot_rate_max]
+  /// Hz and of one polarity, with a jittered period. 0: none. They take their own random
+  /// stream, so the rest of a sequence stays the same.
+  int hot_pixels = 0;
+  double hot_rate_min = 100.0;
+  double hot_rate_max = 5000.0;
   /// Adaptive render step: no pixel may change by more than max_log_change between two
   /// renders, except a fraction `edge_fraction` of pixels (occlusion edges, which change
   /// discontinuously whatever the step).
@@ -180,6 +187,14 @@ class SimSource final : public Source {
   // event state
   std::vector<float> log_prev_, log_next_, ref_, c_on_, c_off_, scratch_;
   std::vector<Timestamp> last_event_;
+  struct HotPixel {
+    std::uint16_t x, y;
+    bool polarity;
+    double period_ns;
+    Timestamp next;
+  };
+  std::vector<HotPixel> hot_;
+  std::mt19937_64 hot_rng_;
   Timestamp t_events_ = 0;
   Duration step_;
   std::size_t renders_ = 0;
