@@ -30,6 +30,17 @@ SimParams shortSequence(const std::string& scene, double duration = 0.9) {
   return p;
 }
 
+// 1 s of a still camera before the poster, without background noise (only the scene's
+// events), the light a fiftieth from `off_start` for `off_duration` s.
+SimParams stillInTheDark(double off_start, double off_duration) {
+  SimParams p = shortSequence("poster", 1.0);
+  p.trajectory.static_duration = 1.0;
+  p.events.noise_rate = 0;
+  p.illumination.lights_off_start = off_start;
+  p.illumination.lights_off_duration = off_duration;
+  return p;
+}
+
 Batch drain(SimSource& sim, efio::Timestamp until = INT64_MAX) {
   Batch all;
   while (auto b = sim.next()) {
@@ -202,12 +213,8 @@ TEST_CASE("frames under auto-exposure settle at the target and expose longer in 
 }
 
 TEST_CASE("pixels of a limited bandwidth answer the lights going out late", "[sim]") {
-  // A still camera, no noise: the only events are the switch's.
-  SimParams p = shortSequence("poster", 1.0);
-  p.trajectory.static_duration = 1.0;
-  p.events.noise_rate = 0;
-  p.illumination.lights_off_start = 0.5;  // dims over 0.50-0.52 s
-  p.illumination.lights_off_duration = 0.4;
+  // A still camera, no noise: the only events are the switch's (dims over 0.50-0.52 s).
+  SimParams p = stillInTheDark(0.5, 0.4);
   auto offEvents = [&](double bandwidth_hz) {
     p.events.bandwidth_hz = bandwidth_hz;
     SimSource sim(p);
@@ -237,11 +244,7 @@ TEST_CASE("pixels of a limited bandwidth answer the lights going out late", "[si
 
 TEST_CASE("hot pixels fire at their rate in the light and the dark, and change nothing else", "[sim]") {
   // A still camera without noise, the lights out for half of the run.
-  SimParams p = shortSequence("poster", 1.0);
-  p.trajectory.static_duration = 1.0;
-  p.events.noise_rate = 0;
-  p.illumination.lights_off_start = 0.4;
-  p.illumination.lights_off_duration = 0.5;
+  SimParams p = stillInTheDark(0.4, 0.5);
   auto perPixel = [&](int hot) {
     p.events.hot_pixels = hot;
     p.events.hot_rate_min = p.events.hot_rate_max = 1000.0;
