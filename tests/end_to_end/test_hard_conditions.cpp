@@ -8,6 +8,9 @@
 #undef CHECK  // glog's CHECK, from Ceres
 
 #include <algorithm>
+#include <cmath>
+#include <utility>
+#include <vector>
 
 #include <catch2/catch.hpp>
 
@@ -130,6 +133,45 @@ TEST_CASE("the lights going out and on: the events carry on, no restart", "[e2e]
   CHECK(e_ei < 0.5);
   CHECK(e_efi < 0.5);
   CHECK(e_efi < 1.2 * e_ei);
+}
+
+TEST_CASE("in the dark, with pixels that slow down there, the event windows hold no stale events", "[e2e][hard]") {
+  // lights-off-slow-shapes, 8 s: the light ÷50 from 3.6 to 6 s, the pixels' cut-off 300 Hz
+  // at radiance 1 (60 ms at the dark shapes'). Without a bound the 15 000 events of a
+  // window reach back 50-90 ms there (25-40 ms in the light).
+  const auto c = sim::suiteCase("lights-off-slow-shapes", 8.0);
+  const double off = c.params.illumination.lights_off_start, on = off + c.params.illumination.lights_off_duration;
+  const Recorded r = simulate(c.params);
+  estimator::Params<estimator::EventsImu> unbounded;
+  unbounded.dark_max_flow = 0;
+  const auto bounded = runOn<estimator::EventsImu>(r), open = runOn<estimator::EventsImu>(r, unbounded);
+  // The windows of the frames after the light went down (and until it came up: `darker`).
+  const auto windowsInTheDark = [&](const estimator::RunResult& run) {
+    std::vector<double> spans;
+    std::size_t darker_in_the_light = 0;
+    for (const auto& o : run.outputs) {
+      const double t = nsToSeconds(o.t);
+      if (o.darker && !(t > off && t < on + 0.1)) ++darker_in_the_light;
+      if (o.darker && std::isfinite(o.event_window)) spans.push_back(o.event_window);
+    }
+    CHECK(darker_in_the_light == 0);
+    REQUIRE(spans.size() > 20);  // of about 58 frames in the dark (a restart there has no outputs)
+    std::nth_element(spans.begin(), spans.begin() + spans.size() / 2, spans.end());
+    return spans[spans.size() / 2];
+  };
+  const double median = windowsInTheDark(bounded), open_median = windowsInTheDark(open);
+  INFO("median window in the dark: " << median << " s with the bound, " << open_median << " s without");
+  CHECK(open_median > 0.05);
+  CHECK(median < 0.7 * open_median);
+  // Until the light went down, the same windows to the nanosecond.
+  std::size_t before = 0;
+  for (std::size_t i = 0; i < std::min(bounded.outputs.size(), open.outputs.size()) && nsToSeconds(bounded.outputs[i].t) < off; ++i) {
+    REQUIRE(bounded.outputs[i].t == open.outputs[i].t);
+    const double a = bounded.outputs[i].event_window, b = open.outputs[i].event_window;
+    CHECK((a == b || (std::isnan(a) && std::isnan(b))));
+    ++before;
+  }
+  CHECK(before > 50);
 }
 
 TEST_CASE("frames that go wrong are flagged or held, never a silent drift", "[e2e][hard]") {

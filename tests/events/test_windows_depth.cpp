@@ -1,8 +1,11 @@
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <vector>
 
+#include "efio/camera/camera.hpp"
 #include "efio/events/depth.hpp"
+#include "efio/events/motion.hpp"
 #include "efio/events/window.hpp"
 
 using efio::Event;
@@ -67,6 +70,22 @@ TEST_CASE("brightness steps: one polarity at three times the rate", "[events]") 
   CHECK(d.isStep(burst(efio::milliseconds(90), 2e6, 1000, 0)));  // 4x 5e5
 }
 
+TEST_CASE("brightness steps: after a step down the scene is darker until a step up", "[events]") {
+  efio::events::BrightnessStepDetector d;
+  CHECK_FALSE(d.isStep(burst(0, 1e5, 1000, 2)));
+  CHECK_FALSE(d.darker());
+  CHECK(d.isStep(burst(efio::milliseconds(50), 2e6, 1000, 0)));  // all OFF: the lights go out
+  CHECK(d.darker());
+  CHECK_FALSE(d.isStep(burst(efio::milliseconds(60), 1e5, 1000, 2)));  // the dark scene, moving
+  CHECK(d.darker());
+  CHECK(d.isStep(burst(efio::milliseconds(70), 3e6, 1000, 1)));  // all ON: they come on
+  CHECK_FALSE(d.darker());
+  CHECK(d.isStep(burst(efio::milliseconds(80), 3e6, 1000, 11)));  // 10 OFF in 11
+  CHECK(d.darker());
+  d.reset();
+  CHECK_FALSE(d.darker());
+}
+
 TEST_CASE("brightness steps: a motion that starts suddenly is not one", "[events]") {
   efio::events::BrightnessStepDetector d;
   CHECK_FALSE(d.isStep(burst(0, 1e3, 100, 2)));                         // a hover
@@ -110,4 +129,39 @@ TEST_CASE("depth sources: constant, median of landmarks, interpolated", "[events
     }
   // Outside the hull: the median of the landmarks (u = 120, v = 90: 1 + 1.2 + 0.45).
   CHECK(1.0f / map.per_pixel[5 * 240 + 5] == Approx(2.65f));
+}
+
+TEST_CASE("the image motion over a window, and its last events within a number of pixels", "[events]") {
+  const efio::camera::Camera cam(240, 180, 200, 200, 119.5, 89.5);
+  std::vector<Event> events;  // one every ms over the 200 ms before t_ref = 0.2 s
+  for (int i = 0; i <= 200; ++i) events.push_back(Event{efio::milliseconds(i), 1, 2, true});
+  const efio::Timestamp t_ref = events.back().t;
+  // Panning about the camera's y axis at 1 rad/s: to first order a pixel at normalised
+  // (x, y) moves by f θ (1 + x², x y); the 3x3 grid's mean, at 30 ms (θ = 0.03).
+  const efio::events::ConstantVelocityMotion pan(t_ref, Eigen::Vector3d(0, 1, 0));
+  double expected = 0;
+  for (int i = 1; i <= 3; ++i)
+    for (int j = 1; j <= 3; ++j) {
+      const double x = (0.25 * i * 239 - 119.5) / 200, y = (0.25 * j * 179 - 89.5) / 200;
+      expected += 200 * 0.03 * std::hypot(1 + x * x, x * y) / 9;
+    }
+  CHECK(efio::events::imageMotion(pan, cam, 2.0, t_ref - efio::milliseconds(30)) == Approx(expected).epsilon(0.02));
+  CHECK(efio::events::imageMotion(pan, cam, 2.0, t_ref) == Approx(0).margin(1e-9));
+  // 6 px of it: the last 6 / (200 · 1.06) s = 28 ms of events, whatever the depth.
+  const auto within = efio::events::withinImageMotion(std::span<const Event>(events), pan, cam, 2.0, 6.0);
+  REQUIRE(within.size() < events.size());
+  CHECK(efio::events::imageMotion(pan, cam, 2.0, within.front().t) <= 6.0);
+  CHECK(efio::events::imageMotion(pan, cam, 2.0, (&within.front() - 1)->t) > 6.0);
+  const double grid_factor = expected / (200 * 0.03);  // the grid's mean |(1 + x², x y)|
+  CHECK(efio::nsToSeconds(t_ref - within.front().t) == Approx(6.0 / (200 * grid_factor)).epsilon(0.05));
+  CHECK(efio::events::withinImageMotion(std::span<const Event>(events), pan, cam, 8.0, 6.0).size() == within.size());
+  // Sideways at 0.5 m/s: f v / d = 50 px/s at 2 m, 25 at 4 m (6 px: 120 and 240 ms, i.e.
+  // the whole 200 ms).
+  const efio::events::ConstantVelocityMotion side(t_ref, Eigen::Vector3d::Zero(), Eigen::Vector3d(0.5, 0, 0));
+  const auto near = efio::events::withinImageMotion(std::span<const Event>(events), side, cam, 2.0, 6.0);
+  CHECK(efio::nsToSeconds(t_ref - near.front().t) == Approx(0.12).epsilon(0.05));
+  CHECK(efio::events::withinImageMotion(std::span<const Event>(events), side, cam, 4.0, 6.0).size() == events.size());
+  // Still: every event.
+  const efio::events::ConstantVelocityMotion still(t_ref, Eigen::Vector3d::Zero());
+  CHECK(efio::events::withinImageMotion(std::span<const Event>(events), still, cam, 2.0, 6.0).size() == events.size());
 }

@@ -20,7 +20,7 @@ inline const char* diagnosticsHeader() {
   return "t,status,gauge,main,keyframe,still,hold,hover_px,landmarks,"
          "ev_tracks,ev_persistent,ev_agreeing,ev_prediction_px,ev_residuals,ev_outliers,ev_rms_px,ev_sigma_scale,ev_latency_ms,"
          "fr_tracks,fr_persistent,fr_agreeing,fr_prediction_px,fr_residuals,fr_outliers,fr_rms_px,fr_sigma_scale,fr_latency_ms,"
-         "fr_usable,event_rate,imu_chi2,vx,vy,vz,bgx,bgy,bgz,bax,bay,baz";
+         "fr_usable,event_rate,ev_window_ms,darker,imu_chi2,vx,vy,vz,bgx,bgy,bgz,bax,bay,baz";
 }
 
 inline void writeDiagnostics(const std::string& path, const std::vector<Output>& outputs) {
@@ -42,6 +42,7 @@ inline void writeDiagnostics(const std::string& path, const std::vector<Output>&
       number(s.rms_px) << ',' << s.sigma_scale << ',' << 1e3 * s.latency;
     }
     out << ',' << o.sensors[SensorHealth::kFrames].usable << ',' << o.event_rate << ',';
+    number(1e3 * o.event_window) << ',' << o.darker << ',';
     number(o.imu_chi2 >= 0 ? o.imu_chi2 : std::nan(""));
     for (const auto* v : {&o.v_W, &o.bias.gyro, &o.bias.acc})
       for (int i = 0; i < 3; ++i) out << ',' << (*v)[i];

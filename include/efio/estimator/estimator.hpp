@@ -54,6 +54,14 @@ struct Params {
   /// A window of the lights going out or on: no event frame then, and later windows start
   /// after it (their tracks continue from before it).
   events::BrightnessStepDetector::Params brightness_step{};
+  /// After the light went down (a step of OFF events) and until it comes up again, the
+  /// window holds no event from before the image moved this many pixels (the IMU's motion
+  /// over the window at the scene's depth; 0: no bound). A real pixel slows down in the
+  /// dark: its events come tens of milliseconds late and smeared, and N of them reach far
+  /// back (efio_sim --bandwidth 300: 50-90 ms on the shapes against 25-40 ms in the light).
+  /// A bound in time would also cut the windows of a slow motion, which are long because
+  /// little moved (a turnaround in the dark: 100-160 ms), and end their tracks.
+  double dark_max_flow = 6;
   features::FrontendParams frontend = estimatorFrontendDefaults();
   features::KeyframeSelector::Params keyframes{};
   InitParams init{};  ///< still and in-motion initialisation (Config::Initializer)
@@ -156,6 +164,8 @@ struct Output {
   int main_sensor = SensorHealth::kFrames;
   double imu_chi2 = -1;
   double event_rate = 0;
+  double event_window = std::nan("");  ///< s, the span of the event frame's window (none: NaN)
+  bool darker = false;  ///< after the light went down (a brightness step of OFF events)
   StageTimes times;
 };
 
@@ -295,6 +305,8 @@ class Estimator {
     std::array<SensorState, 2> sensors{};
     int main_sensor = SensorHealth::kFrames;
     double event_rate = 0;
+    double event_window = std::nan("");
+    bool darker = false;
     double hover_px = std::nan("");
     bool disowned = false;  // SensorHealth::disowned
     StageTimes times;
@@ -578,8 +590,15 @@ class Estimator {
             in_view_.push_back({px->template cast<float>(), static_cast<float>(q.z())});
         }
         depth_.update(in_view_, cam.camera.width(), cam.camera.height());
+        if (p_.dark_max_flow > 0 && step_.darker()) {  // in the dark: the events since the image moved dark_max_flow px
+          const auto inverse = depth_.inverseDepth();  // the scene's depth at the image's centre
+          const double rho = inverse.per_pixel ? inverse.per_pixel[cam.camera.width() / 2 + cam.camera.width() * (cam.camera.height() / 2)]
+                                               : inverse.constant;
+          events = events::withinImageMotion(events, motion, cam.camera, 1.0 / std::max(rho, 1e-3), p_.dark_max_flow);
+        }
         renderer_.renderFast(events, motion, depth_.inverseDepth(), event_frame_);
         event_window_ = nsToSeconds(b.t - events.front().t);
+        w.event_window = event_window_;
         events::toImage8(event_frame_, event_image_, p_.event_frame_white);
         ++stats_.event_frames;
         w.times.event_frame = since(t0);
@@ -589,6 +608,7 @@ class Estimator {
         w.times.events_frontend = since(t0);
       }
       event_rate_ = gate_.rate(events_, b.t);
+      w.darker = step_.darker();
       w.motion.still = event_rate_ < gate_.params().min_rate;
     }
     if (frame_job.valid()) frame_job.get();
@@ -801,6 +821,8 @@ class Estimator {
     }
     o.main_sensor = w.main_sensor;
     o.event_rate = w.event_rate;
+    o.event_window = w.event_window;
+    o.darker = w.darker;
     o.times = w.times;
     o.times.backend = since(t0);
     if (p_.output_landmarks)

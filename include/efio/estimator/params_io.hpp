@@ -82,6 +82,7 @@ std::vector<NamedParam> parameterTable(Params<C>& p) {
   add("event_frame.step_polarity_share", &p.brightness_step.min_polarity_share,
       "a brightness step: one polarity has this share of the window's events");
   add("event_frame.step_rate_ratio", &p.brightness_step.min_rate_ratio, "and their rate is this many times the last window's");
+  add("window.dark_max_flow", &p.dark_max_flow, "px; after the light went down and until it comes up, no event in a window from before the image moved this much (0: no bound)");
   add("frontend.min_tracked", &p.frontend.min_tracked, "detect again below this many tracks");
   add("frontend.max_anchor_age", &p.frontend.max_anchor_age, "frames before a feature is re-anchored");
   add("frontend.max_reprojection", &p.frontend.max_reprojection, "px, persistent track vs its landmark");

@@ -3,8 +3,10 @@
 // camera at time t into the camera at the reference time (the frame time t_k).
 #include <algorithm>
 #include <concepts>
+#include <span>
 
 #include "efio/core/error.hpp"
+#include "efio/core/event.hpp"
 #include "efio/core/se3.hpp"
 #include "efio/core/stamped_pose.hpp"
 #include "efio/imu/propagation.hpp"
@@ -80,5 +82,32 @@ class TrajectoryMotion {
 static_assert(CameraMotion<ConstantVelocityMotion>);
 static_assert(CameraMotion<TrajectoryMotion>);
 static_assert(CameraMotion<ImuCameraMotion>);
+
+/// How far the image moves from time t to the reference time under `motion`: the mean
+/// displacement (px) of a 3x3 grid of pixels, each seen at the reference time at depth
+/// `depth` (m).
+template <CameraMotion M, class Camera>
+double imageMotion(const M& motion, const Camera& camera, double depth, Timestamp t) {
+  const SE3 T_t_ref = motion.relative(t).inverse();
+  double sum = 0;
+  int n = 0;
+  for (int i = 1; i <= 3; ++i)
+    for (int j = 1; j <= 3; ++j) {
+      const Eigen::Vector2d px(0.25 * i * (camera.width() - 1), 0.25 * j * (camera.height() - 1));
+      if (const auto q = camera.project(T_t_ref * (depth * camera.backProject(px)))) sum += (*q - px).norm(), ++n;
+    }
+  return n > 0 ? sum / n : 0.0;
+}
+
+/// The last events of a time-ordered window over which the image moves at most `max_px`
+/// before the reference time (found by bisection: the motion grows with the time back).
+template <CameraMotion M, class Camera>
+std::span<const Event> withinImageMotion(std::span<const Event> events, const M& motion, const Camera& camera, double depth,
+                                         double max_px) {
+  const auto first = std::partition_point(events.begin(), events.end(), [&](const Event& e) {
+    return imageMotion(motion, camera, depth, e.t) > max_px;
+  });
+  return events.subspan(static_cast<std::size_t>(first - events.begin()));
+}
 
 }  // namespace efio::events

@@ -84,14 +84,22 @@ class BrightnessStepDetector {
     const double rate = span > 0 ? n / span : std::numeric_limits<double>::infinity();
     const bool step = reference_rate_ > 0 && share >= p_.min_polarity_share && rate >= p_.min_rate_ratio * reference_rate_;
     if (!step && span > 0) reference_rate_ = rate;
+    if (step) darker_ = 2 * on < window.size();
     return step;
   }
-  void reset() { reference_rate_ = 0; }
+  /// Whether the last step was the light going down (mostly OFF events): until a step up,
+  /// the scene is darker than before it.
+  bool darker() const { return darker_; }
+  void reset() {
+    reference_rate_ = 0;
+    darker_ = false;
+  }
   const Params& params() const { return p_; }
 
  private:
   Params p_;
   double reference_rate_ = 0;  // events/s of the last window that was not a step
+  bool darker_ = false;
 };
 
 /// The paper's no-motion detector: the event rate over the last 20 ms; below 10³ events/s

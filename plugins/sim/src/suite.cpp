@@ -60,6 +60,15 @@ std::vector<SuiteCase> hardSuite(double duration) {
     c.params.illumination.lights_off_duration = 0.3 * T;
     out.push_back(c);
   }
+  // The same with the pixels of a real sensor, whose photoreceptor slows down in the dark
+  // (300 Hz at radiance 1: 60 ms at the dark poster's): late, smeared events there.
+  for (const char* scene : {"poster", "shapes"}) {
+    SuiteCase c = make(std::string("lights-off-slow-") + scene, "lights-off", scene, MotionKind::SixDof, seed++, T);
+    c.params.illumination.lights_off_start = 0.45 * T;
+    c.params.illumination.lights_off_duration = 0.3 * T;
+    c.params.events.bandwidth_hz = 300;
+    out.push_back(c);
+  }
 
   // Hovers: still, ending in slow motion, drifting slowly.
   {
