@@ -590,13 +590,13 @@ class Estimator {
             in_view_.push_back({px->template cast<float>(), static_cast<float>(q.z())});
         }
         depth_.update(in_view_, cam.camera.width(), cam.camera.height());
+        const events::InverseDepthMap inverse_depth = depth_.inverseDepth();
         if (p_.dark_max_flow > 0 && step_.darker()) {  // in the dark: the events since the image moved dark_max_flow px
-          const auto inverse = depth_.inverseDepth();  // the scene's depth at the image's centre
-          const double rho = inverse.per_pixel ? inverse.per_pixel[cam.camera.width() / 2 + cam.camera.width() * (cam.camera.height() / 2)]
-                                               : inverse.constant;
+          const auto w_px = static_cast<std::size_t>(cam.camera.width()), h_px = static_cast<std::size_t>(cam.camera.height());
+          const double rho = inverse_depth.at(w_px / 2 + w_px * (h_px / 2));  // the scene's depth at the image's centre
           events = events::withinImageMotion(events, motion, cam.camera, 1.0 / std::max(rho, 1e-3), p_.dark_max_flow);
         }
-        renderer_.renderFast(events, motion, depth_.inverseDepth(), event_frame_);
+        renderer_.renderFast(events, motion, inverse_depth, event_frame_);
         event_window_ = nsToSeconds(b.t - events.front().t);
         w.event_window = event_window_;
         events::toImage8(event_frame_, event_image_, p_.event_frame_white);

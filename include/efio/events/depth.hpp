@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <concepts>
+#include <cstddef>
 #include <span>
 #include <vector>
 
@@ -26,6 +27,8 @@ struct LandmarkInView {
 struct InverseDepthMap {
   float constant = 0.5f;
   const float* per_pixel = nullptr;
+  /// At pixel index `i` (y · width + x).
+  float at(std::size_t i) const { return per_pixel ? per_pixel[i] : constant; }
 };
 
 template <class D>

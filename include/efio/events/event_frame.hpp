@@ -135,7 +135,7 @@ class EventFrameRenderer {
     for (std::size_t j = 0; j < events.size(); ++j) {
       const Event& e = events[j];
       const std::size_t i = bearings_.index(e.x, e.y);
-      const double rho = depth.per_pixel ? depth.per_pixel[i] : depth.constant;
+      const double rho = depth.at(i);
       const Eigen::Vector3d p = camera_.backProject(Eigen::Vector2d(e.x, e.y)) / rho;
       const auto px = camera_.project(motion.relative(e.t) * p);
       if (px) {
@@ -194,7 +194,7 @@ class EventFrameRenderer {
         const std::size_t i = static_cast<std::size_t>(ev[j].y) * static_cast<std::size_t>(w_) + ev[j].x;
         b0_[j] = bx[i];
         b1_[j] = by[i];
-        rho_[j] = depth.per_pixel ? depth.per_pixel[i] : depth.constant;
+        rho_[j] = depth.at(i);
         s_[j] = static_cast<float>(ev[j].t - t_mid) * 1e-9f;
       }
       // Pass 2, pure arithmetic on contiguous arrays (vectorised):
