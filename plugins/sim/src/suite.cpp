@@ -54,21 +54,18 @@ std::vector<SuiteCase> hardSuite(double duration) {
 
   // Lights off for a third of the sequence, on every scene: nearly black, noisy frames.
   seed = 30;
-  for (const char* scene : {"poster", "boxes", "shapes"}) {
-    SuiteCase c = make(std::string("lights-off-") + scene, "lights-off", scene, MotionKind::SixDof, seed++, T);
+  const auto lightsOff = [&](const char* scene, double bandwidth_hz) {
+    SuiteCase c = make(std::string(bandwidth_hz > 0 ? "lights-off-slow-" : "lights-off-") + scene, "lights-off", scene,
+                       MotionKind::SixDof, seed++, T);
     c.params.illumination.lights_off_start = 0.45 * T;
     c.params.illumination.lights_off_duration = 0.3 * T;
+    c.params.events.bandwidth_hz = bandwidth_hz;
     out.push_back(c);
-  }
+  };
+  for (const char* scene : {"poster", "boxes", "shapes"}) lightsOff(scene, 0);
   // The same with the pixels of a real sensor, whose photoreceptor slows down in the dark
   // (300 Hz at radiance 1: 60 ms at the dark poster's): late, smeared events there.
-  for (const char* scene : {"poster", "shapes"}) {
-    SuiteCase c = make(std::string("lights-off-slow-") + scene, "lights-off", scene, MotionKind::SixDof, seed++, T);
-    c.params.illumination.lights_off_start = 0.45 * T;
-    c.params.illumination.lights_off_duration = 0.3 * T;
-    c.params.events.bandwidth_hz = 300;
-    out.push_back(c);
-  }
+  for (const char* scene : {"poster", "shapes"}) lightsOff(scene, 300);
 
   // Hovers: still, ending in slow motion, drifting slowly.
   {
